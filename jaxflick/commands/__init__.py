@@ -1,0 +1,1 @@
+"""Sub-commands of the `jaxflick` CLI: each module has `register(subparsers)`."""

@@ -1,0 +1,130 @@
+"""Physical parameters of the swimmer (paper Table I), as equinox Modules in SI units.
+
+Every field is an array leaf (converted with `jnp.asarray`), so sweeping or differentiating a
+parameter never retraces. Constructing a Module with a non-finite or out-of-range value raises
+`ValueError` naming the field, its value and the valid range.
+
+The defaults are the inputs the paper uses (Table I and text of Park, Kim, Lim and others,
+"The dynamic instability in the hook/flagellum system that triggers bacterial flicks"); they are
+inputs, not results.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+
+from ._validate import check_range
+
+# Hook bending stiffness measured by Son, Guasto & Stocker (2013), N m^2 (paper §I).
+EI_UNWOUND = 3.6e-26
+EI_UNWOUND_SD = 0.4e-26
+EI_WOUND = 2.2e-25
+EI_WOUND_SD = 0.4e-25
+# Stiffness Son et al. needed for the static Euler criterion to explain the flicks (Fig 1 dashed).
+EI_EULER_SON = 1.0e-26
+# Motor torque: typical value and range for V. alginolyticus (paper §II.B), N m.
+MOTOR_TORQUE_TYPICAL = 2000e-21
+MOTOR_TORQUE_RANGE = (1000e-21, 4000e-21)
+
+def _f(default):
+    return eqx.field(default=default, converter=jnp.asarray)
+
+
+def _check_fields(module: eqx.Module, limits: dict[str, tuple[float, float, str]]):
+    for name, (low, high, unit) in limits.items():
+        check_range(f"{type(module).__name__}.{name}", getattr(module, name), low=low, high=high,
+                    unit=unit)
+
+
+class CellBody(eqx.Module):
+    """Prolate ellipsoidal cell body: `length` = 2a (along x), `width` = 2b, in m (Table I)."""
+
+    length: jnp.ndarray = _f(default=3.2e-6)
+    width: jnp.ndarray = _f(default=1.2e-6)
+
+    def __check_init__(self):
+        _check_fields(self, {"length": (0.0, 1e-3, "m"), "width": (0.0, 1e-3, "m")})
+        from ._validate import is_concrete
+
+        if is_concrete((self.length, self.width)) and bool(jnp.any(self.width > self.length)):
+            raise ValueError(
+                f"CellBody.width = {float(self.width)!r} m exceeds CellBody.length = "
+                f"{float(self.length)!r} m; a prolate body needs width <= length"
+            )
+
+    @property
+    def a(self):
+        """Semi-major axis a = length / 2 (m)."""
+        return self.length / 2
+
+    @property
+    def b(self):
+        """Semi-minor axis b = width / 2 (m)."""
+        return self.width / 2
+
+
+class Flagellum(eqx.Module):
+    """Helical flagellar filament (Table I), SI units.
+
+    `taper` is k_E / k of the Higdon taper (REFERENCES.md); `EI`, `GJ` in N m^2, `EA`, `GA` in N.
+    """
+
+    pitch: jnp.ndarray = _f(default=1.49e-6)
+    filament_radius: jnp.ndarray = _f(default=0.016e-6)
+    helix_radius: jnp.ndarray = _f(default=0.14e-6)
+    length: jnp.ndarray = _f(default=4.59e-6)
+    EI: jnp.ndarray = _f(default=1e-23)
+    GJ: jnp.ndarray = _f(default=1e-23)
+    EA: jnp.ndarray = _f(default=8e-10)
+    GA: jnp.ndarray = _f(default=8e-10)
+    taper: jnp.ndarray = _f(default=1.0)
+
+    def __check_init__(self):
+        _check_fields(
+            self,
+            {
+                "pitch": (0.0, 1e-3, "m"),
+                "filament_radius": (0.0, 1e-3, "m"),
+                "helix_radius": (0.0, 1e-3, "m"),
+                "length": (0.0, 1e-3, "m"),
+                "EI": (0.0, 1e-15, "N m^2"),
+                "GJ": (0.0, 1e-15, "N m^2"),
+                "EA": (0.0, 1.0, "N"),
+                "GA": (0.0, 1.0, "N"),
+                "taper": (0.0, 1e3, ""),
+            },
+        )
+
+
+class Hook(eqx.Module):
+    """Flexible hook between motor and filament: length, radius (m), EI and GJ (N m^2)."""
+
+    length: jnp.ndarray = _f(default=100e-9)
+    radius: jnp.ndarray = _f(default=10e-9)
+    EI: jnp.ndarray = _f(default=EI_UNWOUND)
+    GJ: jnp.ndarray = _f(default=EI_UNWOUND)
+
+    def __check_init__(self):
+        _check_fields(
+            self,
+            {
+                "length": (0.0, 1e-3, "m"),
+                "radius": (0.0, 1e-3, "m"),
+                "EI": (0.0, 1e-15, "N m^2"),
+                "GJ": (0.0, 1e-15, "N m^2"),
+            },
+        )
+
+    def k_h(self, motor_torque):
+        """Stiffness parameter k_H = EI / (|M_M| L_H) (paper §II.B)."""
+        return self.EI / (jnp.abs(motor_torque) * self.length)
+
+
+class Fluid(eqx.Module):
+    """Newtonian fluid: dynamic `viscosity` in Pa s (water at room temperature by default)."""
+
+    viscosity: jnp.ndarray = _f(default=1e-3)
+
+    def __check_init__(self):
+        _check_fields(self, {"viscosity": (0.0, 1e3, "Pa s")})

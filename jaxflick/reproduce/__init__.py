@@ -1,0 +1,69 @@
+"""`jaxflick reproduce`: run every stage of the paper's pipeline, resumably.
+
+Each stage is a module in this package exposing `run(out: Path, quick: bool) -> dict`; it
+writes its figures into `out` and returns JSON-serialisable summary entries. A finished stage
+leaves `out/.stages/<name>.json`; a later call with the same `quick` flag and package version
+re-uses it instead of recomputing (delete the file, or pass `force=True`, to redo it).
+`summary.json` collects every stage's entries.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import time
+from pathlib import Path
+
+from tqdm.auto import tqdm
+
+# (stage name, module) in dependency order. Stages are added here as capabilities land.
+STAGES: tuple[tuple[str, str], ...] = (
+)
+
+
+def _stage_file(out: Path, name: str) -> Path:
+    return out / ".stages" / f"{name}.json"
+
+
+def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> dict:
+    """Run the pipeline into folder `out`; returns the summary dict also written to summary.json.
+
+    **Arguments:** `out` (folder, created), `quick` (small sizes, for tests), `force` (ignore
+    finished stages), `stages` (names to run; default all, in order).
+    """
+    from .. import __version__
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [n for n, _ in STAGES]
+    if stages is not None:
+        unknown = sorted(set(stages) - set(names))
+        if unknown:
+            raise ValueError(f"stages = {unknown} unknown; valid stages are {names}")
+    chosen = [(n, m) for n, m in STAGES if stages is None or n in stages]
+    summary = {"jaxflick_version": __version__, "quick": quick, "stages": {}}
+    summary_path = out / "summary.json"
+    for name, module in tqdm(chosen, desc="reproduce", unit="stage"):
+        marker = _stage_file(out, name)
+        result = None
+        if marker.exists() and not force:
+            try:
+                saved = json.loads(marker.read_text())
+                if saved.get("quick") == quick and saved.get("version") == __version__:
+                    result = saved["result"]
+                    tqdm.write(f"[{name}] finished earlier, re-used ({marker})")
+            except (json.JSONDecodeError, KeyError):
+                result = None
+        if result is None:
+            t0 = time.perf_counter()
+            result = importlib.import_module(module).run(out, quick)
+            result = dict(result, wall_time_s=round(time.perf_counter() - t0, 2))
+            marker.parent.mkdir(exist_ok=True)
+            marker.write_text(
+                json.dumps({"quick": quick, "version": __version__, "result": result}, indent=1)
+            )
+            tqdm.write(f"[{name}] done in {result['wall_time_s']} s")
+        summary["stages"][name] = result
+        summary_path.write_text(json.dumps(summary, indent=2))
+    summary_path.write_text(json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,49 @@
+"""Shared test helpers: tree comparison and central finite differences."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+def tree_allclose(x, y, *, rtol=1e-8, atol=1e-12) -> bool:
+    """True when two pytrees have the same structure and all leaves are close."""
+    lx, tx = jax.tree_util.tree_flatten(x)
+    ly, ty = jax.tree_util.tree_flatten(y)
+    if tx != ty:
+        return False
+    return all(np.allclose(a, b, rtol=rtol, atol=atol) for a, b in zip(lx, ly))
+
+
+def central_difference(f, x, *, rel_step=None):
+    """Central finite-difference derivative of scalar-input `f` at `x`.
+
+    Step h = sqrt(eps64)^(2/3)-ish scaled by |x| (default cbrt(eps) * max(|x|, 1)), which
+    balances truncation (O(h^2)) and round-off (O(eps/h)) errors for a central difference.
+    Works for array-valued `f` (returns an array of the same shape).
+    """
+    x = float(x)
+    eps = np.finfo(np.float64).eps
+    h = (rel_step if rel_step is not None else eps ** (1 / 3)) * max(abs(x), 1e-300)
+    if x == 0.0:
+        h = eps ** (1 / 3)
+    fp = np.asarray(f(x + h))
+    fm = np.asarray(f(x - h))
+    return (fp - fm) / (2 * h)
+
+
+def fd_jvp(f, x, v, *, rel_step=None):
+    """Central finite-difference directional derivative of `f` at array `x` along `v`."""
+    x = jnp.asarray(x, dtype=jnp.float64)
+    v = jnp.asarray(v, dtype=jnp.float64)
+    eps = np.finfo(np.float64).eps
+    scale = max(float(jnp.linalg.norm(x)), 1.0) / max(float(jnp.linalg.norm(v)), 1e-300)
+    h = (rel_step if rel_step is not None else eps ** (1 / 3)) * scale
+    return (np.asarray(f(x + h * v)) - np.asarray(f(x - h * v))) / (2 * h)
+
+
+def convergence_order(step_sizes, errors) -> float:
+    """Least-squares slope of log(error) against log(step size): the observed order."""
+    slope, _ = np.polyfit(np.log(np.asarray(step_sizes)), np.log(np.asarray(errors)), 1)
+    return float(slope)
