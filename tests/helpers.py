@@ -47,3 +47,29 @@ def convergence_order(step_sizes, errors) -> float:
     """Least-squares slope of log(error) against log(step size): the observed order."""
     slope, _ = np.polyfit(np.log(np.asarray(step_sizes)), np.log(np.asarray(errors)), 1)
     return float(slope)
+
+
+def run_notebook(path, *, timeout=600):
+    """Execute a notebook top to bottom with small sizes (JAXFLICK_QUICK=1); raise on error.
+
+    Returns the executed notebook node so a test can inspect outputs.
+    """
+    import os
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    path = Path(path)
+    nb = nbformat.read(path, as_version=4)
+    old = os.environ.get("JAXFLICK_QUICK")
+    os.environ["JAXFLICK_QUICK"] = "1"
+    try:
+        NotebookClient(nb, timeout=timeout, kernel_name="python3",
+                       resources={"metadata": {"path": str(path.parent)}}).execute()
+    finally:
+        if old is None:
+            os.environ.pop("JAXFLICK_QUICK", None)
+        else:
+            os.environ["JAXFLICK_QUICK"] = old
+    return nb
