@@ -4,7 +4,7 @@ Each stage is a module in this package exposing `run(out: Path, quick: bool) -> 
 writes its figures into `out` and returns JSON-serialisable summary entries. A finished stage
 leaves `out/.stages/<name>.json`; a later call with the same `quick` flag and package version
 re-uses it instead of recomputing (delete the file, or pass `force=True`, to redo it).
-`summary.json` collects every stage's entries.
+`summary.json` collects every stage's entries; `report.md` tabulates every paper comparison.
 """
 
 from __future__ import annotations
@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 from tqdm.auto import tqdm
+
+from ._report import write_report
 
 # (stage name, module) in dependency order. Stages are added here as capabilities land.
 STAGES: tuple[tuple[str, str], ...] = (
@@ -66,4 +68,5 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> 
         summary["stages"][name] = result
         summary_path.write_text(json.dumps(summary, indent=2))
     summary_path.write_text(json.dumps(summary, indent=2))
+    write_report(summary, out / "report.md")
     return summary

@@ -1,0 +1,76 @@
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from jaxflick import cli
+from jaxflick.reproduce import STAGES, reproduce
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_version_and_help(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--version"])
+    assert e.value.code == 0
+    assert "jaxflick" in capsys.readouterr().out
+    parser = cli.build_parser()
+    help_text = parser.format_help()
+    assert "reproduce" in help_text
+    sub = parser._subparsers._group_actions[0].choices
+    for name, p in sub.items():
+        assert p.description or p.format_help(), name
+
+
+def test_unknown_stage_is_a_clear_error(tmp_path):
+    with pytest.raises(ValueError, match="unknown; valid stages are"):
+        reproduce(tmp_path, quick=True, stages=["no-such-stage"])
+
+
+def test_readme_quick_start_is_two_commands_and_ci_runs_the_test_one():
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"<!-- (\w+)-command -->\n```bash\n(.*?)\n```", text)
+    names = [b[0] for b in blocks]
+    assert names == ["reproduce", "test"]
+    assert "jaxflick reproduce" in blocks[0][1]
+    assert "pytest" in blocks[1][1]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "test-command" in ci  # CI extracts and runs exactly the README's test command
+
+
+def test_module_entry_point_runs():
+    out = subprocess.run([sys.executable, "-m", "jaxflick.cli", "--help"], capture_output=True,
+                         text=True, check=True)
+    assert "reproduce" in out.stdout
+
+
+def test_stages_are_registered_in_dependency_order():
+    names = [n for n, _ in STAGES]
+    assert len(names) == len(set(names))
+    order = ["hook", "hydrodynamics", "stability", "flexible", "runs"]
+    present = [n for n in order if n in names]
+    assert [n for n in names if n in order] == present
+
+
+def test_summary_written(tmp_path):
+    summary = reproduce(tmp_path, quick=True, stages=[])
+    assert json.loads((tmp_path / "summary.json").read_text()) == summary
+
+
+def test_report_tabulates_comparisons(tmp_path):
+    from jaxflick.reproduce._report import write_report
+
+    summary = {
+        "jaxflick_version": "x",
+        "quick": True,
+        "stages": {
+            "s": {"kh_star": {"ours": 0.5, "paper": 0.552, "note": "n"},
+                  "fit": {"EI": {"ours": 1.0, "paper": 2.0, "synthetic": True}}, "other": 3}
+        },
+    }
+    text = write_report(summary, tmp_path / "report.md")
+    assert "| s | kh_star | 0.5 | 0.552 | -9.4% | n |" in text
+    assert "*synthetic*" in text and "fit.EI" in text
