@@ -1,0 +1,178 @@
+"""Regularized-Stokeslet operators: dense assembly, blocked matrix-free matvec, linear solves.
+
+The operator G maps point forces f (N, 3) exerted on the fluid to velocities at the same
+points: mu u_i = sum_j S_eps(x_i - x_j) f_j (Cortez, Fauci & Medovikov 2005, Eq for H1, H2).
+Flattened, G is 3N x 3N with index 3 i + a (point i, component a).
+
+Each point may carry its own regularization eps_i (a coarse body next to a thin filament); the
+pair uses eps_ij = sqrt((eps_i^2 + eps_j^2) / 2), which keeps G symmetric (the kernels depend
+on eps only through eps^2) and reduces to eps_i on the diagonal.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import lineax as lx
+import numpy as np
+
+from .._validate import check_finite, check_range, check_shape, is_concrete
+from ._kernels import stokeslet
+
+__all__ = ["assemble", "matvec", "operator", "solve", "check_points", "pair_eps"]
+
+
+def pair_eps(ei, ej):
+    """Pair regularization sqrt((ei^2 + ej^2) / 2) (symmetric; equals ei when ei = ej)."""
+    return jnp.sqrt(0.5 * (ei**2 + ej**2))
+
+
+def _pair(xi, ei, xj, ej):
+    return stokeslet(xi - xj, pair_eps(ei, ej))
+
+
+def check_points(points, eps, *, name="points"):
+    """Validate `points` (N, 3) finite and `eps` (scalar or (N,)) > 0; return eps as (N,).
+
+    **Raises:** `ValueError` naming the argument, its value and the valid range.
+    """
+    check_shape(name, points, (None, 3))
+    check_finite(name, points)
+    check_range("eps", eps, unit="m")
+    eps = jnp.asarray(eps, dtype=float)
+    n = np.shape(points)[0]
+    if eps.ndim == 0:
+        eps = jnp.full((n,), eps)
+    check_shape("eps", eps, (n,))
+    return eps
+
+
+@jax.jit
+def _assemble(points, eps):
+    # Outer map over targets i -> axis 0, inner over sources j -> axis 2 (the kernel's 3 x 3
+    # sits on axes 1 and 3), so the (N, 3, N, 3) result is written in its final layout: no
+    # transpose copy, no temporary larger than the matrix.
+    inner = jax.vmap(_pair, in_axes=(None, None, 0, 0), out_axes=1)
+    outer = jax.vmap(inner, in_axes=(0, 0, None, None), out_axes=0)
+    n = points.shape[0]
+    return outer(points, eps, points, eps).reshape(3 * n, 3 * n)
+
+
+def assemble(points, eps):
+    """Dense 3N x 3N regularized-Stokeslet matrix G with mu u = G f (jit-compiled).
+
+    **Arguments:** `points` (N, 3) in m, `eps` (scalar or (N,), m > 0).
+
+    **Returns:** G (3N, 3N), symmetric, in s^-1 m^-1 (divide by mu for velocities).
+    Cortez, Fauci & Medovikov (2005). Differentiable in points and eps.
+    """
+    eps = check_points(points, eps)
+    return _assemble(jnp.asarray(points, dtype=float), eps)
+
+
+def _pad(points, eps, block):
+    n = points.shape[0]
+    m = -(-n // block) * block
+    pad = m - n
+    # Padded targets are far away copies of point 0: their rows are computed and dropped.
+    pts = jnp.concatenate([points, jnp.broadcast_to(points[:1], (pad, 3))], axis=0)
+    eps_p = jnp.concatenate([eps, jnp.broadcast_to(eps[:1], (pad,))], axis=0)
+    return pts, eps_p, m
+
+
+@functools.partial(jax.jit, static_argnames=("block",))
+def _matvec(points, eps, forces, block):
+    n = points.shape[0]
+    tpts, teps, m = _pad(points, eps, block)
+    tpts = tpts.reshape(m // block, block, 3)
+    teps = teps.reshape(m // block, block)
+    row = jax.vmap(_pair, in_axes=(None, None, 0, 0))
+
+    def one_block(args):
+        xb, eb = args
+        k = jax.vmap(row, in_axes=(0, 0, None, None))(xb, eb, points, eps)  # (B, N, 3, 3)
+        return jnp.einsum("ijab,jb->ia", k, forces)
+
+    u = jax.lax.map(one_block, (tpts, teps))
+    return u.reshape(m, 3)[:n].reshape(-1)
+
+
+def matvec(points, eps, forces, *, block=256):
+    """Matrix-free product G f, row blocks of `block` target points under `lax.map`.
+
+    **Arguments:** `points` (N, 3), `eps` (scalar or (N,)), `forces` (N, 3) or (3N,),
+    `block` (static int; memory ~ 72 * block * N bytes).
+
+    **Returns:** mu u flattened, (3N,). Equals `assemble(points, eps) @ forces.ravel()`.
+    """
+    eps = check_points(points, eps)
+    n = np.shape(points)[0]
+    f = jnp.asarray(forces, dtype=float).reshape(n, 3)
+    return _matvec(jnp.asarray(points, dtype=float), eps, f, int(block))
+
+
+def operator(points, eps, *, block=256):
+    """The matrix-free G as a `lineax.FunctionLinearOperator` on vectors of shape (3N,)."""
+    eps = check_points(points, eps)
+    pts = jnp.asarray(points, dtype=float)
+    n = pts.shape[0]
+    fn = lambda f: _matvec(pts, eps, f.reshape(n, 3), int(block))  # noqa: E731
+    return lx.FunctionLinearOperator(
+        fn, jax.ShapeDtypeStruct((3 * n,), jnp.float64), tags=lx.symmetric_tag
+    )
+
+
+@functools.partial(jax.jit, static_argnames=("method", "block", "restart", "max_steps"))
+def _solve(points, eps, rhs, method, rtol, block, restart, max_steps):
+    n = points.shape[0]
+    if method == "dense":
+        g = _assemble(points, eps)
+        chol = jax.scipy.linalg.cho_factor(g, lower=True)
+        x = jax.scipy.linalg.cho_solve(chol, rhs)
+        return eqx.error_if(
+            x,
+            ~jnp.all(jnp.isfinite(x)),
+            "Cholesky factorization of the Stokeslet matrix failed (not positive definite): "
+            "points too close for their eps",
+        )
+    fn = lambda f: _matvec(points, eps, f.reshape(n, 3), block)  # noqa: E731
+    op = lx.FunctionLinearOperator(fn, jax.ShapeDtypeStruct((3 * n,), jnp.float64))
+    solver = lx.GMRES(rtol=rtol, atol=0.0, restart=restart, max_steps=max_steps)
+
+    def one(b):
+        return lx.linear_solve(op, b, solver, throw=True).value
+
+    return jax.vmap(one, in_axes=1, out_axes=1)(rhs) if rhs.ndim == 2 else one(rhs)
+
+
+def solve(points, eps, rhs, *, method="dense", rtol=1e-12, block=256, restart=60, max_steps=2000):
+    """Solve G f = rhs for point forces (rhs = mu u, shape (3N,) or (3N, K)).
+
+    **Arguments:** `points` (N, 3), `eps`, `rhs`, `method` ("dense": Cholesky of the assembled
+    matrix; "gmres": lineax GMRES on the blocked matrix-free operator), `rtol` (GMRES relative
+    tolerance), `block`, `restart`, `max_steps` (GMRES; non-convergence raises).
+
+    **Returns:** f with the shape of `rhs` (N).
+    """
+    if method not in ("dense", "gmres"):
+        raise ValueError(f"method = {method!r} is invalid: it must be 'dense' or 'gmres'")
+    eps = check_points(points, eps)
+    rhs = jnp.asarray(rhs, dtype=float)
+    n = np.shape(points)[0]
+    if rhs.shape[0] != 3 * n:
+        raise ValueError(f"rhs has shape {rhs.shape}; expected (3N,) or (3N, K) with N = {n}")
+    if is_concrete(rtol):
+        check_range("rtol", rtol, high=1.0)
+    return _solve(
+        jnp.asarray(points, dtype=float),
+        eps,
+        rhs,
+        method,
+        rtol,
+        int(block),
+        int(restart),
+        int(max_steps),
+    )
