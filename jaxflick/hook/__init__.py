@@ -1,0 +1,36 @@
+"""The flagellar hook as an inextensible Kirchhoff rod (paper §II.A-B, Eqs 1-5, Appendix A).
+
+Nondimensional core (unit length L_H, unit force EI/L_H^2, unit moment EI/L_H):
+`solve`, `end_angles` (Eq 3, diffrax RK4 or Tsit5), the exact F_0 = 0, GJ = EI map
+`exact_end_direction` and its inverse `exact_bending_torque`, the Appendix A linear response
+`linear_response` (Eqs 4-5) with `paper_coefficients` (Eq A1, comparison only), and the static
+`euler_criterion`. SI wrappers: `deflection`, `force_effect` (Fig 7).
+"""
+
+from ._euler import critical_loads as critical_loads
+from ._euler import euler_criterion as euler_criterion
+from ._exact import exact_bending_torque as exact_bending_torque
+from ._exact import exact_end_direction as exact_end_direction
+from ._linear import linear_fit_data as linear_fit_data
+from ._linear import linear_response as linear_response
+from ._linear import paper_coefficients as paper_coefficients
+from ._rod import RK4 as RK4
+from ._rod import HookSolution as HookSolution
+from ._rod import angles_from_direction as angles_from_direction
+from ._rod import end_angles as end_angles
+from ._rod import solve as solve
+
+__all__ = [
+    "HookSolution",
+    "RK4",
+    "angles_from_direction",
+    "critical_loads",
+    "end_angles",
+    "euler_criterion",
+    "exact_bending_torque",
+    "exact_end_direction",
+    "linear_fit_data",
+    "linear_response",
+    "paper_coefficients",
+    "solve",
+]
