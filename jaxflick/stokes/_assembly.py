@@ -138,12 +138,18 @@ def _solve(points, eps, rhs, method, rtol, block, restart, max_steps):
             "Cholesky factorization of the Stokeslet matrix failed (not positive definite): "
             "points too close for their eps",
         )
-    fn = lambda f: _matvec(points, eps, f.reshape(n, 3), block)  # noqa: E731
+    # Work in units of the mean eps with O(1) right-hand sides: G(l x, l e) = G(x, e) / l, and
+    # lineax's breakdown checks are absolute, so SI magnitudes (G ~ 1e7, f ~ 1e-15) break them.
+    ell = jnp.mean(eps)
+    p_nd, e_nd = points / ell, eps / ell
+    fn = lambda f: _matvec(p_nd, e_nd, f.reshape(n, 3), block)  # noqa: E731
     op = lx.FunctionLinearOperator(fn, jax.ShapeDtypeStruct((3 * n,), jnp.float64))
-    solver = lx.GMRES(rtol=rtol, atol=0.0, restart=restart, max_steps=max_steps)
+    solver = lx.GMRES(rtol=rtol, atol=rtol, restart=restart, max_steps=max_steps)
 
     def one(b):
-        return lx.linear_solve(op, b, solver, throw=True).value
+        scale = jnp.max(jnp.abs(b))
+        scale = jnp.where(scale > 0, scale, 1.0)
+        return lx.linear_solve(op, b / scale, solver, throw=True).value * (scale * ell)
 
     return jax.vmap(one, in_axes=1, out_axes=1)(rhs) if rhs.ndim == 2 else one(rhs)
 

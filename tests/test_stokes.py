@@ -1,0 +1,252 @@
+"""Assembly, matrix-free operator, resistance matrices vs closed forms, gradients, bad input."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import central_difference, convergence_order
+
+from jaxflick import CellBody, Flagellum, Fluid, mesh, rft, stokes
+
+MU = 1e-3
+
+
+def _sphere(n, a=1e-6, ratio=stokes.DEFAULT_EPS_RATIO):
+    pts, _, h = mesh.ellipsoid(a, a, n)
+    return pts, ratio * h
+
+
+def test_dense_matches_numpy_broadcast():
+    pts, eps = _sphere(60)
+    g = np.asarray(stokes.assemble(pts, eps))
+    p = np.asarray(pts)
+    d = p[:, None, :] - p[None, :, :]
+    r2 = np.sum(d**2, -1)
+    den = (r2 + eps**2) ** 1.5
+    h1 = (r2 + 2 * eps**2) / (8 * np.pi * den)
+    h2 = 1 / (8 * np.pi * den)
+    ref = (
+        h1[:, :, None, None] * np.eye(3) + h2[:, :, None, None] * d[..., :, None] * d[..., None, :]
+    )
+    ref = ref.transpose(0, 2, 1, 3).reshape(180, 180)
+    np.testing.assert_allclose(g, ref, rtol=1e-13, atol=1e-13 * np.abs(ref).max())
+    np.testing.assert_allclose(g, g.T, rtol=0, atol=1e-14 * np.abs(g).max())
+
+
+def test_assembly_memory_no_large_temporaries():
+    pts, eps = _sphere(300)
+    e = jnp.full((300,), eps)
+    compiled = stokes._assembly._assemble.lower(pts, e).compile()
+    mem = compiled.memory_analysis()
+    mat = (900**2) * 8
+    print(
+        f"assembly N=300: output {mem.output_size_in_bytes} B, temp {mem.temp_size_in_bytes} B,"
+        f" matrix {mat} B"
+    )
+    assert mem.temp_size_in_bytes <= mat
+
+
+def test_dense_vs_matrix_free():
+    pts, eps = _sphere(150)
+    e = jnp.linspace(0.8, 1.2, 150) * eps  # per-point eps: the pair rule keeps G symmetric
+    g = stokes.assemble(pts, e)
+    np.testing.assert_allclose(g, g.T, rtol=0, atol=1e-14 * float(jnp.abs(g).max()))
+    f = jax.random.normal(jax.random.PRNGKey(0), (450,))
+    np.testing.assert_allclose(
+        stokes.matvec(pts, e, f, block=64),
+        g @ f,
+        rtol=1e-12,
+        atol=1e-12 * float(jnp.abs(g @ f).max()),
+    )
+    rhs = stokes.rigid_modes(pts, jnp.zeros(3))[:, :2] * MU
+    x_dense = stokes.solve(pts, e, rhs)
+    x_gm = stokes.solve(pts, e, rhs, method="gmres", rtol=1e-14, block=64)
+    err = float(jnp.max(jnp.abs(x_gm - x_dense)) / jnp.max(jnp.abs(x_dense)))
+    print(f"dense vs GMRES relative difference {err:.1e}")
+    assert err < 1e-10
+    r_d = stokes.resistance(pts, e, MU)
+    r_g = stokes.resistance(pts, e, MU, method="gmres")
+    assert float(jnp.max(jnp.abs(r_d - r_g)) / jnp.max(jnp.abs(r_d))) < 1e-10
+
+
+def test_sphere_drag_default_resolution():
+    a = 1e-6
+    pts, eps = _sphere(stokes.DEFAULT_N_BODY, a)
+    r = np.asarray(stokes.resistance(pts, eps, MU))
+    ex = np.asarray(stokes.sphere_resistance(a, MU))
+    rel = np.diag(r) / np.diag(ex) - 1
+    print("sphere (N=800, eps=0.35h) relative errors:", np.round(rel, 4))
+    assert np.all(np.abs(rel) < 0.02)
+    assert stokes.is_spd(r)
+    off = r - np.diag(np.diag(r))
+    assert np.abs(off[:3, :3]).max() < 1e-3 * r[0, 0]
+
+
+def test_spheroid_table1_default_resolution():
+    body, fluid = CellBody(), Fluid()
+    rc = np.asarray(stokes.spheroid_resistance(body, fluid, "center"))
+    np.testing.assert_allclose(
+        np.diag(rc), [1.514e-8, 1.825e-8, 1.825e-8, 1.103e-20, 2.947e-20, 2.947e-20], rtol=5e-4
+    )  # REFERENCES.md values
+    r0 = np.asarray(stokes.body_resistance(body, fluid, cache=False))
+    ex0 = np.asarray(stokes.spheroid_resistance(body, fluid))  # about the attachment point
+    # compare about the centre (diagonal there) and about the attachment point
+    rcen = np.asarray(stokes.shift_resistance(r0, jnp.zeros(3), mesh.body_center(body)))
+    rel = np.diag(rcen) / np.diag(rc) - 1
+    print("Table I spheroid (N=800) diagonal relative errors about the centre:", np.round(rel, 4))
+    assert np.all(np.abs(rel) < 0.02)
+    rel0 = np.diag(r0) / np.diag(ex0) - 1
+    print("... about the attachment point:", np.round(rel0, 4))
+    assert np.all(np.abs(rel0) < 0.02)
+    assert stokes.is_spd(r0) and stokes.is_spd(ex0)
+
+
+def test_sphere_convergence_in_n():
+    """Error of the sphere drag at eps = 0.35 h falls like h^p; regression slope measured."""
+    a = 1e-6
+    ex = np.diag(np.asarray(stokes.sphere_resistance(a, MU)))
+    hs, et, er = [], [], []
+    for n in (200, 400, 800):
+        pts, _, h = mesh.ellipsoid(a, a, n)
+        d = np.diag(np.asarray(stokes.resistance(pts, 0.35 * h, MU)))
+        hs.append(float(h))
+        et.append(abs(d[0] / ex[0] - 1))
+        er.append(abs(d[3] / ex[3] - 1))
+    pt, pr = convergence_order(hs, et), convergence_order(hs, er)
+    print(
+        f"sphere convergence in h (eps = 0.35 h): translation order {pt:.2f} errors {et}; "
+        f"rotation order {pr:.2f} errors {er}"
+    )
+    assert 0.5 < pt < 1.5 and 0.5 < pr < 1.5
+    assert et[-1] < et[0] and er[-1] < er[0]
+
+
+def test_sphere_error_against_eps():
+    """At fixed N the error changes monotonically with eps/h (regularization vs quadrature)."""
+    a = 1e-6
+    pts, _, h = mesh.ellipsoid(a, a, 400)
+    ex = float(6 * np.pi * MU * a)
+    ratios = [0.2, 0.3, 0.4, 0.5]
+    errs = [float(stokes.resistance(pts, q * h, MU)[0, 0]) / ex - 1 for q in ratios]
+    slope = np.polyfit(ratios, errs, 1)[0]
+    print(
+        f"sphere N=400 translational error vs eps/h {ratios}: {np.round(errs, 4)}; "
+        f"d(error)/d(eps/h) = {slope:.3f}"
+    )
+    assert np.all(np.diff(errs) > 0)
+    assert errs[0] < 0 < errs[-1]  # the default ratio 0.35 sits near the zero crossing
+
+
+def test_rigid_solves_both_ways():
+    pts, eps = _sphere(200)
+    r = stokes.resistance(pts, eps, MU)
+    u, w = jnp.array([1e-6, -2e-6, 0.5e-6]), jnp.array([3.0, 0.0, -1.0])
+    f = stokes.rigid_forces(pts, eps, MU, u, w)
+    ft = stokes.rigid_modes(pts, jnp.zeros(3)).T @ f.reshape(-1)
+    np.testing.assert_allclose(
+        ft, r @ jnp.concatenate([u, w]), rtol=1e-9, atol=1e-9 * float(jnp.abs(ft).max())
+    )
+    u2, w2 = stokes.rigid_velocities(r, ft[:3], ft[3:])
+    np.testing.assert_allclose(u2, u, rtol=1e-8)
+    np.testing.assert_allclose(w2, w, rtol=1e-8, atol=1e-8)
+
+
+def test_shift_resistance_consistent():
+    pts, eps = _sphere(100)
+    c = jnp.array([0.3e-6, -0.2e-6, 0.1e-6])
+    r0 = stokes.resistance(pts, eps, MU)
+    rc = stokes.resistance(pts, eps, MU, c)
+    np.testing.assert_allclose(
+        stokes.shift_resistance(r0, jnp.zeros(3), c),
+        rc,
+        rtol=1e-8,
+        atol=1e-8 * float(jnp.abs(rc).max()),
+    )
+
+
+def test_short_helix_vs_rft_order():
+    """Stokeslet tube vs local RFT of the same centreline: A, B, D agree within a factor 2.
+
+    Tolerance: RFT is only leading order in 1/ln(P/r) (and ignores the end effects of a short
+    helix), so an order check 0.5 < ratio < 2 is what it can support; Gray-Hancock and
+    Lighthill coefficients differ from each other by ~1.5x for this helix.
+    """
+    f = Flagellum(length=1.5e-6)
+    rf = np.asarray(stokes.flagellum_resistance(f, Fluid(), cache=False))
+    assert stokes.is_spd(rf)
+    for coef in ("gray-hancock", "lighthill"):
+        rr = np.asarray(rft.centreline_resistance(f, Fluid(), coef))
+        ratios = [
+            rf[0, 0] / rr[0, 0],
+            rf[0, 3] / rr[0, 3],
+            rf[3, 3] / rr[3, 3],
+            rf[1, 1] / rr[1, 1],
+        ]
+        print(f"helix L=1.5um Stokeslet/RFT({coef}) A, B, D, A_perp: {np.round(ratios, 3)}")
+        assert all(0.5 < q < 2 for q in ratios)
+    assert rf[0, 3] > 0  # spin about +x pushes fluid to +x (pusher)
+
+
+def test_resistance_gradient_body_axes():
+    def r_of(a, b):
+        return stokes.body_resistance(
+            CellBody(length=2 * a, width=2 * b), Fluid(), n=120, cache=False
+        )
+
+    a0, b0 = 1.6e-6, 0.6e-6
+    ga = np.asarray(jax.jacfwd(r_of, argnums=0)(jnp.asarray(a0), jnp.asarray(b0)))
+    gb = np.asarray(jax.jacfwd(r_of, argnums=1)(jnp.asarray(a0), jnp.asarray(b0)))
+    fa = central_difference(lambda a: np.asarray(r_of(a, b0)), a0)
+    fb = central_difference(lambda b: np.asarray(r_of(a0, b)), b0)
+    for g, fd in ((ga, fa), (gb, fb)):
+        for sl in (np.s_[:3, :3], np.s_[:3, 3:], np.s_[3:, 3:]):
+            np.testing.assert_allclose(g[sl], fd[sl], rtol=1e-4, atol=1e-5 * np.abs(fd[sl]).max())
+
+
+@pytest.mark.parametrize("name", ["helix_radius", "pitch"])
+def test_resistance_gradient_helix(name):
+    f0 = Flagellum(length=0.5e-6)
+    x0 = float(getattr(f0, name))
+
+    def r_of(x):
+        f = Flagellum(length=0.5e-6, **{name: x})
+        return stokes.flagellum_resistance(f, Fluid(), n_rings=36, cache=False)
+
+    g = np.asarray(jax.jacfwd(r_of)(jnp.asarray(x0)))
+    fd = central_difference(lambda x: np.asarray(r_of(x)), x0)
+    for sl in (np.s_[:3, :3], np.s_[:3, 3:], np.s_[3:, 3:]):
+        np.testing.assert_allclose(g[sl], fd[sl], rtol=1e-4, atol=1e-5 * np.abs(fd[sl]).max())
+
+
+def test_cache_roundtrip(tmp_path, monkeypatch):
+    monkeypatch.setenv("JAXFLICK_CACHE", str(tmp_path))
+    body = CellBody()
+    r1 = stokes.body_resistance(body, Fluid(), n=100)
+    files = list(tmp_path.glob("body_resistance-*.npz"))
+    assert len(files) == 1
+    r2 = stokes.body_resistance(body, Fluid(), n=100)
+    np.testing.assert_array_equal(r1, r2)
+    files[0].write_bytes(b"corrupt")
+    r3 = stokes.body_resistance(body, Fluid(), n=100)
+    np.testing.assert_allclose(r3, r1, rtol=1e-12)
+    stokes.body_resistance(body, Fluid(viscosity=2e-3), n=100)
+    assert len(list(tmp_path.glob("body_resistance-*.npz"))) == 2  # new key, new entry
+
+
+def test_bad_input():
+    pts, eps = _sphere(50)
+    with pytest.raises(ValueError, match="eps"):
+        stokes.assemble(pts, 0.0)
+    with pytest.raises(ValueError, match="eps"):
+        stokes.resistance(pts, -1e-8, MU)
+    bad = pts.at[3, 1].set(jnp.nan)
+    with pytest.raises(ValueError, match="non-finite"):
+        stokes.resistance(bad, eps, MU)
+    with pytest.raises(ValueError, match="shape"):
+        stokes.assemble(pts[:, :2], eps)
+    with pytest.raises(ValueError, match="viscosity"):
+        stokes.resistance(pts, eps, 0.0)
+    with pytest.raises(ValueError, match="method"):
+        stokes.solve(pts, eps, jnp.zeros(150), method="lu")
+    with pytest.raises(ValueError, match="coarser than"):
+        stokes.flagellum_resistance(Flagellum(), Fluid(), n_rings=50)
