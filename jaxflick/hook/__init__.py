@@ -7,6 +7,9 @@ Nondimensional core (unit length L_H, unit force EI/L_H^2, unit moment EI/L_H):
 `euler_criterion`. SI wrappers: `deflection`, `force_effect` (Fig 7).
 """
 
+from ._dimensional import Deflection as Deflection
+from ._dimensional import deflection as deflection
+from ._dimensional import force_effect as force_effect
 from ._euler import critical_loads as critical_loads
 from ._euler import euler_criterion as euler_criterion
 from ._exact import exact_bending_torque as exact_bending_torque
@@ -21,6 +24,9 @@ from ._rod import end_angles as end_angles
 from ._rod import solve as solve
 
 __all__ = [
+    "Deflection",
+    "deflection",
+    "force_effect",
     "HookSolution",
     "RK4",
     "angles_from_direction",

@@ -117,9 +117,10 @@ def _rhs_tangent(s, y, args):
     return f, df
 
 
-def _initial_state(k_h, m, gamma, motor_sign):
+def _state_from_moment(M0, gamma):
+    """Initial state for a general nondimensional moment M0 (lab frame) at s = 0 (Eq 1)."""
     D0 = jnp.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]], dtype=jnp.float64)
-    kap0 = jnp.stack([jnp.zeros_like(m), m / k_h, motor_sign / (k_h * gamma)])
+    kap0 = jnp.stack([M0[1], M0[2], M0[0] / gamma])
     return (D0, kap0, jnp.zeros(3, dtype=jnp.float64))
 
 
@@ -163,7 +164,7 @@ def _as_f64(*xs):
 @functools.partial(jax.jit, static_argnames=("n_steps", "solver", "n_save"))
 def _solve_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, n_save, rtol, atol):
     def one(k_h, m, force, gamma, motor_sign):
-        y0 = _initial_state(k_h, m, gamma, motor_sign)
+        y0 = _state_from_moment(jnp.stack([motor_sign, jnp.zeros_like(m), m]) / k_h, gamma)
         saveat = diffrax.SaveAt(ts=jnp.linspace(0.0, 1.0, n_save))
         D, kap, X = _integrate(
             diffrax.ODETerm(_rhs), y0, (force, gamma), saveat, solver, n_steps, rtol, atol
@@ -250,13 +251,16 @@ def solve(
     )
 
 
-def _end_tangents(k_h, m, force, gamma, motor_sign, n_steps, solver, rtol, atol):
-    """d3(1) and d d3(1)/dm for one (scalar) parameter set, in one integration."""
-    y0 = _initial_state(k_h, m, gamma, motor_sign)
-    dy0 = jax.tree_util.tree_map(jnp.zeros_like, y0)
-    dy0 = (dy0[0], jnp.stack([jnp.zeros_like(m), 1.0 / k_h, jnp.zeros_like(m)]), dy0[2])
+def _end_general(M0, dM0, force, gamma, n_steps, solver, rtol, atol):
+    """End tangent d3(1), its derivative along the moment direction dM0, and x(1).
+
+    One integration of Eq 3 with the initial moment M0 (nondimensional, lab frame) carrying
+    the forward sensitivity of the state to M0 along dM0.
+    """
+    y0 = _state_from_moment(M0, gamma)
+    dy0 = jax.jvp(lambda M: _state_from_moment(M, gamma), (M0,), (dM0,))[1]
     saveat = diffrax.SaveAt(t1=True)
-    (D, _, _), (dD, _, _) = _integrate(
+    (D, _, X), (dD, _, _) = _integrate(
         diffrax.ODETerm(_rhs_tangent),
         (y0, dy0),
         (force, gamma),
@@ -266,7 +270,16 @@ def _end_tangents(k_h, m, force, gamma, motor_sign, n_steps, solver, rtol, atol)
         rtol,
         atol,
     )
-    return D[-1, 2], dD[-1, 2]
+    return D[-1, 2], dD[-1, 2], X[-1]
+
+
+def _end_tangents(k_h, m, force, gamma, motor_sign, n_steps, solver, rtol, atol):
+    """d3(1) and d d3(1)/dm for one (scalar) parameter set, in one integration."""
+    zero = jnp.zeros_like(m)
+    M0 = jnp.stack([motor_sign, zero, m]) / k_h
+    dM0 = jnp.stack([zero, zero, 1.0 / k_h + zero])
+    d3, dd3, _ = _end_general(M0, dM0, force, gamma, n_steps, solver, rtol, atol)
+    return d3, dd3
 
 
 def angles_from_direction(d, dd=None):
