@@ -1,0 +1,470 @@
+"""Poincare map of the flagellum orientation, periodic orbits, Floquet multipliers and k_H*.
+
+Paper §III.A (Eq 13, Fig 3): the orbit of the flagellum axis is a fixed point of a
+once-per-revolution map; it loses stability at k_H* (the paper finds ~0.552 for the mean
+geometry) where a complex pair of multipliers leaves the unit circle (Neimark-Sacker) and the
+orbit becomes precession.
+
+Section and chart (singularity-free version of Eq 13): the spin phase gamma is the azimuth
+about the body axis x of the flagellum's material y axis u = Q e_y. The dynamics of
+`jaxflick.swim` are integrated with gamma as the independent variable (dq/dgamma =
+(dq/dt)/(dgamma/dt), with the time as an extra state), from gamma = 0 to 2 pi: exactly one
+revolution, no event detection. On the section gamma = 0 the orientation is fixed by the axis r
+alone; the chart is c = (r_y, r_z), regular on the axis (unlike the paper's (theta, phi)):
+Q = [r, u, r x u] with u = unit(-r_y, r_x, 0). The return map P: c -> c' is differentiable
+(diffrax ForwardMode), its fixed point c* is found by optimistix Newton, and the multipliers are
+the eigenvalues of jax.jacfwd(P)(c*). k_H* is the root of rho(k_h) - 1 (rho the spectral
+radius) by optimistix Newton, whose derivative goes by implicit differentiation through c*
+(optimistix ImplicitAdjoint): no finite differences.
+
+Cross-checks with the paper's own methods (host-side NumPy analysis of `swim.simulate`
+trajectories): `line_map` (the 1-D line Poincare map g of §III.A) and `section_points` (direct
+long time evolution sampled once per revolution).
+"""
+
+from __future__ import annotations
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from ._validate import check_range
+from .swim import Swimmer, _qmul, _rates, quaternion_from_axis, quaternion_to_matrix
+
+__all__ = [
+    "CriticalResult",
+    "FloquetResult",
+    "critical_kh",
+    "critical_kh_batch",
+    "floquet",
+    "fixed_point",
+    "kh_sensitivities",
+    "line_map",
+    "return_map",
+    "section_orientation",
+    "section_points",
+    "spectral_radius",
+]
+
+_TWO_PI = 2 * jnp.pi
+
+
+def section_orientation(c):
+    """Flagellum orientation (quaternion (4,)) on the section gamma = 0 with axis chart c.
+
+    **Arguments:** `c` (2,) = (r_y, r_z) of the flagellum axis r (|c| < 1, r_x > 0).
+    **Returns:** q (4,) with Q e_x = r and Q e_y = unit(-r_y, r_x, 0) (azimuth 0 about x).
+    """
+    rx = jnp.sqrt(1.0 - c @ c)
+    r = jnp.array([rx, c[0], c[1]])
+    u = jnp.array([-c[0], rx, 0.0])
+    u = u / jnp.sqrt(u @ u)
+    qa = quaternion_from_axis(r)
+    A = quaternion_to_matrix(qa)
+    chi = jnp.arctan2(u @ A[:, 2], u @ A[:, 1])
+    return _qmul(qa, jnp.array([jnp.cos(chi / 2), jnp.sin(chi / 2), 0.0, 0.0]))
+
+
+def _gamma_field(sw, Rc, Rf, hk):
+    def f(g, y, args):
+        del g, args
+        q = y["q"]
+        _, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
+        Om = Of - Oc
+        u = quaternion_to_matrix(q)[:, 1]
+        du = jnp.cross(Om, u)
+        gdot = (u[1] * du[2] - u[2] * du[1]) / (u[1] ** 2 + u[2] ** 2)
+        dq = 0.5 * _qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
+        return {"q": dq / gdot, "t": 1.0 / gdot}
+
+    return f
+
+
+def _revolution(sw, Rc, Rf, hk, c, n_steps, saveat=None):
+    y0 = {"q": section_orientation(c), "t": jnp.zeros(())}
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(_gamma_field(sw, Rc, Rf, hk)),
+        diffrax.Tsit5(),
+        0.0,
+        _TWO_PI,
+        _TWO_PI / n_steps,
+        y0,
+        saveat=saveat if saveat is not None else diffrax.SaveAt(t1=True),
+        stepsize_controller=diffrax.ConstantStepSize(),
+        adjoint=diffrax.ForwardMode(),
+        max_steps=n_steps + 2,
+    )
+    return sol
+
+
+def _map(sw, Rc, Rf, hk, c, n_steps):
+    sol = _revolution(sw, Rc, Rf, hk, c, n_steps)
+    q = sol.ys["q"][-1]
+    return quaternion_to_matrix(q)[1:, 0], sol.ys["t"][-1]
+
+
+@eqx.filter_jit
+def _return_map_jit(swimmer, k_h, c, n_steps):
+    Rc, Rf, tau = swimmer._scaled()
+    hk = swimmer.hook_model.prepare(k_h)
+    cn, T = _map(swimmer, Rc, Rf, hk, c, n_steps)
+    return cn, T * tau
+
+
+def return_map(swimmer: Swimmer, k_h, c, *, n_steps: int = 32):
+    """One revolution of the Poincare map (Eq 13 in the regular chart c = (r_y, r_z)).
+
+    **Arguments:** `swimmer`, `k_h`, `c` (2,) axis chart on the section gamma = 0, `n_steps`
+    (static) fixed Tsit5 steps in gamma per revolution.
+    **Returns:** `(c_next (2,), period)`: the chart after one revolution and its duration (s).
+    """
+    _check_n_steps(n_steps)
+    return _return_map_jit(swimmer, jnp.asarray(k_h, float), jnp.asarray(c, float), n_steps)
+
+
+def _check_n_steps(n_steps):
+    if isinstance(n_steps, bool) or not isinstance(n_steps, int | np.integer) or n_steps < 4:
+        raise ValueError(f"n_steps = {n_steps!r} is invalid: it must be an integer >= 4")
+
+
+def spectral_radius(J):
+    """max |eigenvalue| of a 2 x 2 matrix, in closed form (smooth on each side of disc = 0).
+
+    For a complex pair (disc < 0) it is sqrt(det J) (the Neimark-Sacker case).
+    """
+    tr = J[0, 0] + J[1, 1]
+    det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    disc = tr**2 / 4 - det
+    cplx = disc < 0
+    rho_c = jnp.sqrt(jnp.where(cplx, det, 1.0))
+    rho_r = jnp.abs(tr) / 2 + jnp.sqrt(jnp.where(cplx, 1.0, disc))
+    return jnp.where(cplx, rho_c, rho_r)
+
+
+def _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps):
+    def resid(c, args):
+        del args
+        return _map(sw, Rc, Rf, hk, c, n_steps)[0] - c
+
+    sol = optx.root_find(
+        resid,
+        optx.Newton(rtol=rtol, atol=atol),
+        c0,
+        max_steps=max_steps,
+        adjoint=optx.ImplicitAdjoint(),
+        throw=True,
+    )
+    return sol.value, sol.stats["num_steps"]
+
+
+def _floquet_core(sw, k_h, n_steps, rtol, atol, max_steps):
+    Rc, Rf, tau = sw._scaled()
+    hk = sw.hook_model.prepare(k_h)
+    c0 = jnp.array([1e-7, 0.0])
+    c, nit = _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps)
+    J = jax.jacfwd(lambda x: _map(sw, Rc, Rf, hk, x, n_steps)[0])(c)
+    return c, J, nit, (Rc, Rf, hk, tau)
+
+
+class FloquetResult(eqx.Module):
+    """Periodic orbit and its stability at one k_h.
+
+    `c` (2,) fixed point (section chart); `jacobian` (2, 2) dP/dc at c; `multipliers` (2,)
+    complex eigenvalues; `spectral_radius` max |multiplier|; `theta_star` orbit centre angle
+    (rad): angle between x and the mean of r over one revolution (time average); `theta_range`
+    (2,) min and max of theta along the orbit (rad); `period` (s); `newton_steps`.
+    """
+
+    c: jnp.ndarray
+    jacobian: jnp.ndarray
+    multipliers: jnp.ndarray
+    spectral_radius: jnp.ndarray
+    theta_star: jnp.ndarray
+    theta_range: jnp.ndarray
+    period: jnp.ndarray
+    newton_steps: jnp.ndarray
+
+
+def floquet(
+    swimmer: Swimmer,
+    k_h,
+    *,
+    n_steps: int = 32,
+    rtol: float = 1e-11,
+    atol: float = 1e-12,
+    max_steps: int = 40,
+) -> FloquetResult:
+    """Fixed point of the return map (optimistix Newton) and its Floquet multipliers.
+
+    **Arguments:** `swimmer`, `k_h` (scalar; vmappable), `n_steps` steps per revolution,
+    Newton `rtol`, `atol`, `max_steps` (non-convergence raises).
+    **Returns:** `FloquetResult`.
+    """
+    _check_n_steps(n_steps)
+    return _floquet_jit(swimmer, jnp.asarray(k_h, float), n_steps, rtol, atol, max_steps)
+
+
+@eqx.filter_jit
+def _floquet_jit(swimmer, k_h, n_steps, rtol, atol, max_steps):
+    c, J, nit, (Rc, Rf, hk, tau) = _floquet_core(swimmer, k_h, n_steps, rtol, atol, max_steps)
+    grid = jnp.linspace(0.0, _TWO_PI, 4 * n_steps + 1)
+    sol = _revolution(swimmer, Rc, Rf, hk, c, n_steps, saveat=diffrax.SaveAt(ts=grid))
+    qs, ts = sol.ys["q"], sol.ys["t"]
+    rs = jax.vmap(lambda q: quaternion_to_matrix(q)[:, 0])(qs)
+    # time average of r over the revolution (trapezoid in t)
+    dt = jnp.diff(ts)
+    rbar = jnp.sum(0.5 * (rs[1:] + rs[:-1]) * dt[:, None], axis=0) / ts[-1]
+    th = jnp.arctan2(jnp.sqrt(rs[:, 1] ** 2 + rs[:, 2] ** 2), rs[:, 0])
+    theta_star = jnp.arctan2(jnp.sqrt(rbar[1] ** 2 + rbar[2] ** 2), rbar[0])
+    return FloquetResult(
+        c=c,
+        jacobian=J,
+        multipliers=jnp.linalg.eigvals(J),
+        spectral_radius=spectral_radius(J),
+        theta_star=theta_star,
+        theta_range=jnp.stack([jnp.min(th), jnp.max(th)]),
+        period=ts[-1] * tau,
+        newton_steps=nit,
+    )
+
+
+def fixed_point(swimmer: Swimmer, k_h, **kwargs):
+    """The periodic orbit's section point c* (2,) (see `floquet` for the arguments)."""
+    return floquet(swimmer, k_h, **kwargs).c
+
+
+def _rho_minus_one(k_h, sw, n_steps, rtol, atol):
+    c, J, _, _ = _floquet_core(sw, k_h, n_steps, rtol, atol, 40)
+    del c
+    return spectral_radius(J) - 1.0
+
+
+class CriticalResult(eqx.Module):
+    """k_H* and diagnostics: `k_h` (critical stiffness), `newton_steps`, `bracket` (2,) the
+    scan interval that started Newton, `multipliers_below`/`multipliers_above` (2,) complex at
+    k_h (1 -+ `probe`), `multipliers` (2,) at k_h, `complex_pair` (bool: Neimark-Sacker)."""
+
+    k_h: jnp.ndarray
+    newton_steps: jnp.ndarray
+    bracket: jnp.ndarray
+    multipliers: jnp.ndarray
+    multipliers_below: jnp.ndarray
+    multipliers_above: jnp.ndarray
+    complex_pair: jnp.ndarray
+
+
+def _critical_core(sw, k_scan, n_steps, rtol, atol, max_steps):
+    g_scan = jax.vmap(lambda k: _rho_minus_one(k, sw, n_steps, 1e-9, 1e-10))(k_scan)
+    cross = (g_scan[:-1] > 0) & (g_scan[1:] <= 0)
+    any_cross = jnp.any(cross)
+    idx = jnp.where(any_cross, jnp.max(jnp.where(cross, jnp.arange(cross.size), -1)), 0)
+    k_lo, k_hi = k_scan[idx], k_scan[idx + 1]
+    g_lo, g_hi = g_scan[idx], g_scan[idx + 1]
+    # start at the log-linear interpolation of the crossing
+    w = g_lo / (g_lo - g_hi)
+    k0 = jnp.exp(jnp.log(k_lo) + w * (jnp.log(k_hi) - jnp.log(k_lo)))
+    k0 = eqx.error_if(
+        k0,
+        ~any_cross,
+        "critical_kh: rho(k_h) - 1 does not change sign from + to - on the scan interval",
+    )
+    sol = optx.root_find(
+        lambda k, args: _rho_minus_one(k, args, n_steps, 1e-12, 1e-13),
+        optx.Newton(rtol=rtol, atol=atol),
+        k0,
+        args=sw,
+        max_steps=max_steps,
+        adjoint=optx.ImplicitAdjoint(),
+        throw=True,
+    )
+    return sol.value, sol.stats["num_steps"], jnp.stack([k_lo, k_hi])
+
+
+def _scan_grid(k_range, n_scan):
+    lo, hi = k_range
+    return jnp.exp(jnp.linspace(jnp.log(lo), jnp.log(hi), n_scan))
+
+
+def _check_scan(k_range, n_scan):
+    check_range("k_range[0]", k_range[0], low=0.0)
+    check_range("k_range[1]", k_range[1], low=float(k_range[0]))
+    if int(n_scan) < 2:
+        raise ValueError(f"n_scan = {n_scan!r} is invalid: it must be an integer >= 2")
+
+
+@eqx.filter_jit
+def _critical_jit(sw, k_scan, probe, n_steps, rtol, atol, max_steps):
+    k, nit, bracket = _critical_core(sw, k_scan, n_steps, rtol, atol, max_steps)
+    mults = []
+    for kk in (k, k * (1 - probe), k * (1 + probe)):
+        _, J, _, _ = _floquet_core(sw, kk, n_steps, 1e-12, 1e-13, 40)
+        mults.append(jnp.linalg.eigvals(J))
+    cplx = jnp.abs(jnp.imag(mults[0][0])) > 0
+    return CriticalResult(k, nit, bracket, mults[0], mults[1], mults[2], cplx)
+
+
+def critical_kh(
+    swimmer: Swimmer,
+    *,
+    k_range=(0.25, 2.0),
+    n_scan: int = 10,
+    probe: float = 0.05,
+    n_steps: int = 32,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    max_steps: int = 30,
+) -> CriticalResult:
+    """Critical hook stiffness k_H*: the root of max|multiplier|(k_h) - 1 (paper §III.A).
+
+    A vmapped scan of rho(k_h) on `n_scan` log-spaced values in `k_range` brackets the
+    largest k_h where the orbit turns unstable (rho - 1 goes from + to - with increasing k_h);
+    optimistix Newton then converges from the interpolated crossing, its derivative d rho/d k_h
+    obtained by forward-mode differentiation through the fixed point (implicit function
+    theorem, optimistix ImplicitAdjoint) and the diffrax revolution: no finite differences.
+    Differentiable in the swimmer's arrays (implicit differentiation again).
+
+    **Arguments:** `swimmer`, `k_range` (lo, hi) > 0, `n_scan` >= 2 (static), `probe`
+    relative offset at which the multipliers on both sides are reported, `n_steps` per
+    revolution, Newton `rtol`, `atol`, `max_steps` (non-convergence raises).
+    **Returns:** `CriticalResult`.
+    """
+    _check_scan(k_range, n_scan)
+    check_range("probe", probe, low=0.0, high=0.5)
+    return _critical_jit(
+        swimmer,
+        _scan_grid(k_range, int(n_scan)),
+        jnp.asarray(probe, float),
+        n_steps,
+        rtol,
+        atol,
+        max_steps,
+    )
+
+
+@eqx.filter_jit
+def _batch_jit(sw, body_resistances, k_scan, n_steps, rtol, atol, max_steps):
+    def one(Rb):
+        s = eqx.tree_at(lambda m: m.body_resistance, sw, Rb)
+        return _critical_core(s, k_scan, n_steps, rtol, atol, max_steps)[0]
+
+    return jax.vmap(one)(body_resistances)
+
+
+def critical_kh_batch(
+    swimmer: Swimmer,
+    body_resistances,
+    *,
+    k_range=(0.25, 2.0),
+    n_scan: int = 10,
+    n_steps: int = 32,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    max_steps: int = 30,
+):
+    """k_H* for a batch of cell bodies, vmapped under one compilation.
+
+    **Arguments:** `swimmer` (template: flagellum, hook model, motor torque),
+    `body_resistances` (B, 6, 6) body resistance matrices about the attachment point (e.g.
+    `jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, gap=0.0))(bodies)` for a batched
+    `CellBody`), other arguments as `critical_kh`.
+    **Returns:** (B,) critical k_h.
+    """
+    R = jnp.asarray(body_resistances, float)
+    if R.ndim != 3 or R.shape[1:] != (6, 6):
+        raise ValueError(f"body_resistances has shape {R.shape}; expected shape (B, 6, 6)")
+    _check_scan(k_range, n_scan)
+    return _batch_jit(swimmer, R, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
+
+
+def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_steps: int = 32):
+    """Logarithmic sensitivities d ln k_H* / d ln p of k_H* to named geometric parameters.
+
+    Forward-mode autodiff through `build` (the resistance assembly) and the implicit
+    derivative of the root k_H* (and, inside it, of the fixed point).
+
+    **Arguments:** `build(params) -> Swimmer` (differentiable in `params`), `params` a dict
+    name -> positive scalar, other arguments as `critical_kh`.
+    **Returns:** `(k_star, {name: d ln k*/d ln p})`.
+    """
+    _check_scan(k_range, n_scan)
+    names = sorted(params)
+    p0 = jnp.array([float(params[n]) for n in names])
+    k_scan = _scan_grid(k_range, int(n_scan))
+
+    def f(logp):
+        sw = build(dict(zip(names, jnp.exp(logp))))
+        return jnp.log(_critical_core(sw, k_scan, n_steps, 1e-10, 1e-10, 30)[0])
+
+    lk, grads = jax.jit(lambda x: (f(x), jax.jacfwd(f)(x)))(jnp.log(p0))
+    return float(jnp.exp(lk)), {n: float(g) for n, g in zip(names, grads)}
+
+
+# ------------------------------------------------------------------ host-side cross-checks
+def _cubic_root_and_value(a4, z4):
+    """Given 4 samples (at s = -1, 0, 1, 2) of a(s), z(s) with a(0) < 0 <= a(1): the value of
+    z at the root of the cubic interpolant of a in [0, 1] (bisection)."""
+    s_nodes = np.array([-1.0, 0.0, 1.0, 2.0])
+    ca = np.polyfit(s_nodes, a4, 3)
+    cz = np.polyfit(s_nodes, z4, 3)
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if np.polyval(ca, mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    return float(np.polyval(cz, 0.5 * (lo + hi)))
+
+
+def section_points(traj, *, gamma0: float = 0.0):
+    """Axis charts c_n = (r_y, r_z) where the spin phase crosses gamma0 + 2 pi n (n >= 1).
+
+    Direct long-time evolution sampled once per revolution (host-side, NumPy), from a
+    `swim.Trajectory` (use >= 32 samples per revolution). **Returns:** (N, 2) array.
+    """
+    g = np.asarray(traj.spin_phase) - gamma0
+    r = np.asarray(traj.r)
+    out = []
+    n = 1
+    for i in range(1, len(g) - 2):
+        while g[i] < 2 * np.pi * n <= g[i + 1]:
+            a4 = g[i - 1 : i + 3] - 2 * np.pi * n
+            out.append([_cubic_root_and_value(a4, r[i - 1 : i + 3, j]) for j in (1, 2)])
+            n += 1
+    return np.asarray(out)
+
+
+def line_map(traj, c_star, tangent, *, window):
+    """The paper's 1-D line Poincare map (§III.A) from a trajectory near an orbit.
+
+    The line passes through the orbit point c_star (2,) normal to the orbit's chart tangent
+    `tangent` (2,); zeta_n are the successive crossings of the axis trajectory with the line
+    in the orbit's direction of motion, while |zeta| < `window`. The sequence of one linear
+    coordinate of a 2-D linear map obeys its characteristic recurrence, so a least-squares fit
+    zeta_{n+1} = p zeta_n + q zeta_{n-1} + s gives the line-map multipliers mu (roots of
+    mu^2 - p mu - q), to compare with the Floquet multipliers; |g~| = max |mu|.
+
+    **Returns:** dict with `zeta` (N,), `mu` (2,) complex, `g_tilde` = max |mu|.
+    """
+    t = np.asarray(tangent, float)
+    t = t / np.linalg.norm(t)
+    nrm = np.array([-t[1], t[0]])
+    d = np.asarray(traj.r)[:, 1:] - np.asarray(c_star)[None, :]
+    a = d @ t
+    z = d @ nrm
+    zeta = []
+    for i in range(1, len(a) - 2):
+        if a[i] < 0 <= a[i + 1] and abs(z[i]) < window:
+            zeta.append(_cubic_root_and_value(a[i - 1 : i + 3], z[i - 1 : i + 3]))
+        elif a[i] < 0 <= a[i + 1] and len(zeta) > 0:
+            break
+    zeta = np.asarray(zeta)
+    if zeta.size < 6:
+        raise ValueError(f"line_map found {zeta.size} crossings; need >= 6 (run longer)")
+    A = np.stack([zeta[1:-1], zeta[:-2], np.ones(zeta.size - 2)], axis=1)
+    (p, q, _), *_ = np.linalg.lstsq(A, zeta[2:], rcond=None)
+    mu = np.roots([1.0, -p, -q])
+    return {"zeta": zeta, "mu": mu, "g_tilde": float(np.max(np.abs(mu)))}
