@@ -140,8 +140,8 @@ def force_effect(
     `phi_MF`, `phi_M`, `phi_F` (rad); `pct_theta` = 100 (theta_MF - theta_M)/theta_M and
     `pct_phi` = 100 (phi_MF - phi_M)/phi_M (the change the force causes, in % of the
     moment's effect); `pct_direction` = 100 |d3_MF - d3_M| / |d3_M - x| (the force's shift of
-    the end tangent against the moment's deflection of it); `disp_MF`, `disp_M`: |x(L_H) - L_H x| / L_H (end displacement in
-    units of L_H) with and without the force.
+    the end tangent against the moment's deflection of it); `disp_MF`, `disp_M`:
+    |x(L_H) - L_H x| / L_H (end displacement in units of L_H) with and without the force.
     """
     check_k_h(k_h)
     check_range("length", length, low=0.0, unit="m")
