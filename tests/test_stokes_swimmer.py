@@ -1,0 +1,105 @@
+"""The free swimmer (§I.A): pusher sign, force/torque balance, Table I loads vs the 1D model."""
+
+import numpy as np
+import pytest
+
+from jaxflick import CellBody, Flagellum, Fluid, rft, stokes
+
+SMALL = dict(n_body=200)
+SMALL_BODY = CellBody(length=1.6e-6, width=0.6e-6)
+SMALL_FLAG = Flagellum(length=1.5e-6)
+
+
+def test_pusher_and_linearity():
+    out1 = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), 1.0, cache=False, **SMALL)
+    out3 = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), 3.0, cache=False, **SMALL)
+    assert float(out1["velocity"][0]) < 0  # swims toward -x: the body leads, flagellum pushes
+    assert float(out1["F_x"]) > 0  # hook compressed
+    assert float(out1["M_x"]) > 0 and float(out1["M_M"]) < 0  # M_M < 0 drives +x spin
+    assert float(out1["angular_velocity"][0]) < 0  # body counter-rotates
+    for k in ("velocity", "angular_velocity", "hook_force", "hook_torque"):
+        np.testing.assert_allclose(out3[k], 3 * out1[k], rtol=1e-12)
+
+
+def test_force_and_torque_free_against_eq7_without_interaction():
+    """Eq 7 (no body-flagellum interaction) from the separate matrices is close to the full one.
+
+    The 12 x 12 system of Eq 7 for M_app = 0 and a prescribed relative spin is solved with the
+    separately computed R_c and R_f; hydrodynamic interaction changes the result, but only by
+    tens of percent at this separation.
+    """
+    fl = Fluid()
+    rc = np.asarray(stokes.body_resistance(SMALL_BODY, fl, n=200, cache=False))
+    rf = np.asarray(stokes.flagellum_resistance(SMALL_FLAG, fl, cache=False))
+    # unknowns V (3), Omega_c (3); flagellum Omega_f = Omega_c + e_x; (R_c + R_f) [V; Oc] = -R_f e
+    e = np.array([0, 0, 0, 1.0, 0, 0])
+    v = -np.linalg.solve(rc + rf, rf @ e)
+    full = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, fl, 1.0, cache=False, **SMALL)
+    ratio_u = float(full["velocity"][0]) / v[0]
+    ft_noint = rf @ (v + e)
+    ratio_m = float(full["M_x"]) / ft_noint[3]
+    print(f"full / no-interaction: U_x {ratio_u:.3f}, M_x {ratio_m:.3f}")
+    assert 0.7 < ratio_u < 1.3 and 0.7 < ratio_m < 1.3
+    np.testing.assert_allclose(full["R_total"], full["R_total"].T, rtol=1e-12)
+    assert stokes.is_spd(full["R_total"])
+
+
+def test_phase_dependence_small():
+    out = stokes.loads_at_speed(
+        SMALL_BODY, SMALL_FLAG, Fluid(), 50e-6, phases=(0.0, np.pi / 2, np.pi), cache=False, **SMALL
+    )
+    spread = np.asarray(out["phase_spread"])
+    print(f"phase spread (max-min)/mean of speed, F_x, M_x per unit omega: {spread}")
+    assert np.all(spread < 0.01)
+
+
+def test_overlap_and_bad_input():
+    with pytest.raises(ValueError, match="overlapping"):
+        stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), gap=0.0, cache=False, **SMALL)
+    with pytest.raises(ValueError, match="gap"):
+        stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), gap=-1e-7, cache=False, **SMALL)
+    with pytest.raises(ValueError, match="speed"):
+        stokes.loads_at_speed(SMALL_BODY, SMALL_FLAG, Fluid(), -1.0)
+    with pytest.raises(ValueError, match="coefficients"):
+        rft.loads_at_speed(SMALL_BODY, SMALL_FLAG, Fluid(), 1e-5, "resistive")
+
+
+def mean_swimmer_report(speed=70e-6, **kw):
+    body, flag, fluid = CellBody(), Flagellum(), Fluid()
+    ours = stokes.loads_at_speed(body, flag, fluid, speed, **kw)
+    gh = rft.loads_at_speed(body, flag, fluid, speed, "gray-hancock")
+    li = rft.loads_at_speed(body, flag, fluid, speed, "lighthill")
+    rep = {
+        "F_x_pN": float(ours["F_x"]) * 1e12,
+        "M_x_pNnm": float(ours["M_x"]) * 1e21,
+        "M_over_F_um": float(ours["M_x"] / ours["F_x"]) * 1e6,
+        "um_per_motor_turn": float(ours["distance_per_motor_turn"]) * 1e6,
+        "um_per_flagellar_turn": float(ours["distance_per_flagellar_turn"]) * 1e6,
+        "F_ratio_gh": float(ours["F_x"] / gh["F_x"]),
+        "M_ratio_gh": float(ours["M_x"] / gh["M_x"]),
+        "F_ratio_lighthill": float(ours["F_x"] / li["F_x"]),
+        "M_ratio_lighthill": float(ours["M_x"] / li["M_x"]),
+        "rft_um_per_turn_gh": float(speed / (gh["omega"] / (2 * np.pi))) * 1e6,
+    }
+    return rep
+
+
+def test_table1_mean_swimmer():
+    """Table I swimmer at default resolution, 70 um/s: our loads and their 1D-model ratios.
+
+    Asserts OUR values (computed at default resolution, this code) within 3%, and prints the
+    paper's (F ratio ~1.3, M ratio ~2.4; 0.113 um per turn measured by Magariyama 1995).
+    """
+    rep = mean_swimmer_report(cache=False)
+    print("Table I mean swimmer at 70 um/s:", {k: round(v, 4) for k, v in rep.items()})
+    print(
+        f"  F_x/F_1D = {rep['F_ratio_gh']:.2f} (paper ~1.3), M_x/M_1D = {rep['M_ratio_gh']:.2f}"
+        f" (paper ~2.4), distance per flagellar turn {rep['um_per_flagellar_turn']:.3f} um "
+        f"(measured 0.113 um)"
+    )
+    # paper's load ranges: F 0.4-1.7 pN and M 700-2860 pN nm over speeds ~25-110 um/s
+    assert 0.4 < rep["F_x_pN"] < 2.5 and 700 < rep["M_x_pNnm"] < 4000
+    expected = {"F_x_pN": 1.71, "M_x_pNnm": 2476.0, "um_per_flagellar_turn": 0.0500}
+    for k, v in expected.items():
+        assert abs(rep[k] / v - 1) < 0.03, (k, rep[k], v)
+    assert 1.0 < rep["F_ratio_gh"] < 2.0 and 1.5 < rep["M_ratio_gh"] < 3.5
