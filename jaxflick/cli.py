@@ -9,6 +9,7 @@ import sys
 # Each module registers one sub-command (see jaxflick/commands).
 _COMMANDS = (
     "jaxflick.commands.reproduce",
+    "jaxflick.commands.loads",
     "jaxflick.commands.synth",
 )
 
