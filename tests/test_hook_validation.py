@@ -194,10 +194,11 @@ def test_wrapper_vector_torque_is_rotation_about_x():
 
 
 def test_fig7_force_effect():
-    """Fig 7: F_0 = (1, 0, 0.8) pN, M_M = 2000 pN nm, M_app/M_M = 0.5, k_H in [0.1, 2].
+    """Fig 7: F_0 = (1, 0, 0.8) pN, M_M = 2000 pN nm, M_app/M_M = 0.5, k_H in [0.2, 2].
 
     Paper: force effect < 4%, end displacement up to ~0.5 L_H. Ours, on the grid
-    k_H = linspace(0.1, 2, 39) + {1/3} (asserted to +-0.02 percentage points / +-0.003 L_H):
+    k_H = linspace(0.2, 2, 37) + {1/3} (below k_H ~ 0.16 phi_M > 180 deg wraps), asserted
+    to +-0.02 percentage points / +-0.003 L_H:
     - shift of the end tangent against the moment's deflection, |d3_MF - d3_M| / |d3_M - x|:
       3.999% max for k_H >= 0.4 (tends to 4% = F_z L_H / (2 M_app) at large k_H), 4.07% at
       k_H = 1/3, 6.92% max overall (k_H = 0.2): the paper's "< 4%" holds in this measure
@@ -208,7 +209,7 @@ def test_fig7_force_effect():
       force's moment turns the bending plane by ~F_z L_H / (2 M_app) rad;
     - end displacement |x(L_H) - L_H x| / L_H: max 0.565 (k_H = 0.25).
     """
-    k = np.concatenate([np.linspace(0.1, 2.0, 39), [1 / 3]])
+    k = np.concatenate([np.linspace(0.2, 2.0, 37), [1 / 3]])
     r = {key: np.asarray(v) for key, v in hook.force_effect(k).items()}
     third, big = k >= 1 / 3 - 1e-12, k >= 0.4 - 1e-12
     stats = dict(

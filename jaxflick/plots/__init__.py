@@ -4,4 +4,7 @@ Figures are built with `matplotlib.figure.Figure` (never pyplot), so no backend 
 state is touched; save with `fig.savefig(path)`.
 """
 
+from ._hook import fig2_hook_shape as fig2_hook_shape  # noqa: E402
+from ._hook import fig6_linear_response as fig6_linear_response  # noqa: E402
+from ._hook import fig7_force_effect as fig7_force_effect  # noqa: E402
 from ._hydro import fig1_mean as fig1_mean  # noqa: E402

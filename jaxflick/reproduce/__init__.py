@@ -20,6 +20,7 @@ from ._report import write_report
 
 # (stage name, module) in dependency order. Stages are added here as capabilities land.
 STAGES: tuple[tuple[str, str], ...] = (
+    ("hook", "jaxflick.reproduce.hook"),
     ("hydrodynamics", "jaxflick.reproduce.hydrodynamics"),
 )
 
