@@ -11,6 +11,7 @@ _COMMANDS = (
     "jaxflick.commands.reproduce",
     "jaxflick.commands.loads",
     "jaxflick.commands.synth",
+    "jaxflick.commands.fit",
 )
 
 

@@ -39,16 +39,21 @@ from importlib import resources
 from pathlib import Path
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._cache import cached_arrays
 from ._validate import check_shape
-from .params import CellBody, Flagellum
+from .params import CellBody, Flagellum, Fluid
 
 __all__ = [
     "PHASES",
     "Runs",
     "SYNTHETIC_SEED",
+    "classify",
+    "critical_kh",
+    "hook_loads",
     "load_runs",
     "load_synthetic_runs",
     "synthetic_csv_path",
@@ -444,3 +449,243 @@ def synthetic_csv_path() -> Path:
 def load_synthetic_runs() -> Runs:
     """Load the shipped SYNTHETIC run table (`synthetic=True`)."""
     return load_runs(synthetic_csv_path())
+
+
+# ----------------------------------------------------------------------------------------
+# Per-run physics: hook loads (paper §I.A, Fig 1) and k_H* (paper §III.C, Fig 5)
+
+_LOAD_MODELS = ("stokes", "rft")
+
+
+def _run_key(runs: Runs, flagellum: Flagellum, fluid: Fluid) -> dict:
+    f = runs.flagella(flagellum)
+    return {
+        "body_length": np.asarray(runs.body_length),
+        "body_width": np.asarray(runs.body_width),
+        "speed": np.asarray(runs.speed),
+        "viscosity": np.asarray(fluid.viscosity),
+        "flagellum": {
+            k: np.asarray(getattr(f, k))
+            for k in ("pitch", "filament_radius", "helix_radius", "length", "taper")
+        },
+    }
+
+
+def hook_loads(
+    runs: Runs,
+    *,
+    model: str = "stokes",
+    flagellum: Flagellum | None = None,
+    fluid: Fluid | None = None,
+    coefficients: str = "gray-hancock",
+    stokes_kwargs: dict | None = None,
+    cache: bool = True,
+    progress: bool = False,
+) -> dict:
+    """Axial hook force F_x and torque M_x of every run at its measured speed (paper §I.A).
+
+    `model="stokes"`: the full regularized-Stokeslet swimmer, body + rigid flagellum with all
+    hydrodynamic interactions, omega chosen so the swimming speed matches
+    (`jaxflick.stokes.loads_at_speed`; one dense solve per body geometry, each cached on disk,
+    and the per-run table cached as a whole with `jaxflick._cache.cached_arrays`).
+    `model="rft"`: the 1D resistive-force model of Son et al. (`jaxflick.rft.loads_at_speed`),
+    vmapped over the runs.
+
+    **Arguments:** `runs`; `model`; `flagellum` (template, default Table I; per-run lengths
+    from the table); `fluid` (default water); `coefficients` (RFT drag coefficients);
+    `stokes_kwargs` (resolution keywords of `stokes.loads_at_speed`, e.g. `n_body`,
+    `n_per_ring`, `phases`); `cache`; `progress` (tqdm bar over the Stokeslet solves).
+
+    **Returns:** dict of (n,) arrays `F_x` (N, compression > 0) and `M_x` (N m, = -M_M).
+    """
+    if model not in _LOAD_MODELS:
+        raise ValueError(f"model = {model!r} is invalid: it must be one of {_LOAD_MODELS}")
+    flagellum = Flagellum() if flagellum is None else flagellum
+    fluid = Fluid() if fluid is None else fluid
+    bodies, flagella = runs.bodies(), runs.flagella(flagellum)
+    if model == "rft":
+        from . import rft
+
+        def one(body, flag, speed):
+            out = rft.loads_at_speed(body, flag, fluid, speed, coefficients)
+            return out["F_x"], out["M_x"]
+
+        f_x, m_x = jax.jit(jax.vmap(one))(bodies, flagella, runs.speed)
+        return {"F_x": f_x, "M_x": m_x}
+
+    from . import stokes
+
+    kw = dict(stokes_kwargs or {})
+    kw.setdefault("cache", cache)
+
+    def compute():
+        from tqdm.auto import tqdm
+
+        rows = []
+        for i in tqdm(range(runs.n), desc="Stokeslet loads", unit="run", disable=not progress):
+            body_i = jax.tree_util.tree_map(lambda x: x[i], bodies)
+            flag_i = jax.tree_util.tree_map(lambda x: x[i], flagella)
+            out = stokes.loads_at_speed(body_i, flag_i, fluid, runs.speed[i], **kw)
+            rows.append((float(out["F_x"]), float(out["M_x"])))
+        arr = np.asarray(rows)
+        return {"F_x": arr[:, 0], "M_x": arr[:, 1]}
+
+    key = dict(
+        _run_key(runs, flagellum, fluid),
+        stokes_kwargs={
+            k: (list(v) if isinstance(v, tuple) else v)
+            for k, v in sorted(kw.items())
+            if k != "cache"
+        },
+    )
+    arrays = cached_arrays("run_loads_stokes", key, compute, enabled=cache)
+    return {k: jnp.asarray(v) for k, v in arrays.items()}
+
+
+def critical_kh(
+    runs: Runs,
+    *,
+    flagellum: Flagellum | None = None,
+    fluid: Fluid | None = None,
+    body_method: str = "spheroid",
+    body_kwargs: dict | None = None,
+    flagellum_kwargs: dict | None = None,
+    hook_model=None,
+    cache: bool = True,
+    **kwargs,
+):
+    """Critical hook stiffness k_H* of every run for its own body geometry (paper §III.C).
+
+    The template swimmer (flagellum, hook model) is built once with
+    `jaxflick.swim.Swimmer.from_params`; the cell-body resistance matrices of all runs
+    (closed-form spheroid, vmapped, or regularized Stokeslets per body, cached) are passed to
+    `jaxflick.stability.critical_kh_batch`: one vmapped, single-compilation call, whose result
+    is differentiable (implicit differentiation of the Floquet root). k_H* does not depend on
+    the motor torque (the dynamics at fixed k_H are linear in M_M), so runs differ only by
+    their bodies (and flagella, when the table gives flagellum lengths: one batch per length).
+
+    **Arguments:** `runs`; `flagellum`, `fluid` (defaults Table I, water); `body_method`
+    ("spheroid" or "stokeslet"); `body_kwargs`, `flagellum_kwargs` (resolution keywords);
+    `hook_model` (default `LinearHook()`); `cache`: store the (n,) result on disk with
+    `jaxflick._cache.cached_arrays`, keyed by every input (a warm call skips the compilation);
+    further keywords go to `critical_kh_batch` (`k_range`, `n_scan`, `n_steps`, ...).
+
+    **Returns:** (n,) array of k_H*. Differentiable (implicit) when called with `cache=False`
+    on traced inputs through `jaxflick.stability.critical_kh_batch` directly.
+    """
+    if body_method not in ("spheroid", "stokeslet"):
+        raise ValueError(
+            f"body_method = {body_method!r} is invalid: it must be 'spheroid' or 'stokeslet'"
+        )
+    flagellum = Flagellum() if flagellum is None else flagellum
+    fluid = Fluid() if fluid is None else fluid
+    bk = {"gap": 0.0, **(body_kwargs or {})}  # the paper attaches the flagellum at the pole
+    bodies = runs.bodies()
+
+    def compute():
+        return {
+            "kh_star": _critical_kh_compute(
+                runs,
+                bodies,
+                flagellum,
+                fluid,
+                body_method,
+                bk,
+                flagellum_kwargs,
+                hook_model,
+                kwargs,
+            )
+        }
+
+    key = dict(
+        _run_key(runs, flagellum, fluid),
+        body_method=body_method,
+        body_kwargs=_plain(bk),
+        flagellum_kwargs=_plain(flagellum_kwargs or {}),
+        hook_model=str(hook_model),
+        kwargs=_plain(kwargs),
+    )
+    return jnp.asarray(cached_arrays("run_kh_star", key, compute, enabled=cache)["kh_star"])
+
+
+def _plain(d: dict) -> dict:
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in sorted(d.items())}
+
+
+def _critical_kh_compute(
+    runs, bodies, flagellum, fluid, body_method, bk, flagellum_kwargs, hook_model, kwargs
+):
+    from . import stability, stokes
+    from .swim import Swimmer
+
+    if body_method == "spheroid":
+        rb = jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, **bk))(bodies)
+    else:
+        rb = jnp.stack(
+            [
+                stokes.body_resistance(jax.tree_util.tree_map(lambda x: x[i], bodies), fluid, **bk)
+                for i in range(runs.n)
+            ]
+        )
+    lengths = (
+        np.full(runs.n, float(flagellum.length))
+        if runs.flagellum_length is None
+        else np.asarray(runs.flagellum_length)
+    )
+    out = np.zeros(runs.n)
+    for length in np.unique(lengths):  # one batch per distinct flagellum
+        idx = np.flatnonzero(lengths == length)
+        flag = eqx.tree_at(lambda f: f.length, flagellum, jnp.asarray(length))
+        template = Swimmer.from_params(
+            CellBody(),
+            flag,
+            fluid,
+            hook_model,
+            body_method="spheroid",
+            flagellum_kwargs=flagellum_kwargs,
+        )
+        out[idx] = np.asarray(stability.critical_kh_batch(template, rb[idx], **kwargs))
+    return out
+
+
+def classify(
+    runs: Runs, torque, force, kh_star, *, ei_pre, ei_post, hook_length=100e-9, euler_ei=None
+) -> dict:
+    """Per-run stability verdicts with the phase's stiffness (paper §III.C, Figs 1 and 5).
+
+    **Arguments:** `runs`; `torque` M_x (n,) N m; `force` F_x (n,) N; `kh_star` (n,);
+    `ei_pre`, `ei_post` (N m^2) the stiffness of pre- and post-flick runs (e.g. EI_u, EI_w);
+    `hook_length` (m); `euler_ei`: optional other EI for all runs (e.g. 1e-26) for the Euler
+    count.
+
+    **Returns:** dict with (n,) arrays `inv_kh` (1/k_H = M L_H / EI), `inv_kh_star`,
+    `dynamic_unstable` (1/k_H > 1/k_H*), `euler_value` (F/F_cr + (M/M_cr)^2), `euler_unstable`
+    (>= 1), optionally `euler_value_other`, and counts per phase (ints).
+    """
+    from . import hook
+
+    pre = np.asarray(runs.pre_flick)
+    ei = np.where(pre, ei_pre, ei_post)
+    m = np.abs(np.asarray(torque))
+    inv_kh = m * hook_length / ei
+    inv_ks = 1.0 / np.asarray(kh_star)
+    dyn = inv_kh > inv_ks
+    eu = np.asarray(hook.euler_criterion(np.asarray(force), m, ei, hook_length))
+    out = {
+        "inv_kh": inv_kh,
+        "inv_kh_star": inv_ks,
+        "dynamic_unstable": dyn,
+        "euler_value": eu,
+        "euler_unstable": eu >= 1.0,
+        "n_pre": int(pre.sum()),
+        "n_post": int((~pre).sum()),
+        "pre_dynamically_unstable": int(np.sum(dyn & pre)),
+        "post_dynamically_stable": int(np.sum(~dyn & ~pre)),
+        "pre_beyond_euler": int(np.sum((eu >= 1.0) & pre)),
+        "post_beyond_euler": int(np.sum((eu >= 1.0) & ~pre)),
+    }
+    if euler_ei is not None:
+        other = np.asarray(hook.euler_criterion(np.asarray(force), m, euler_ei, hook_length))
+        out["euler_value_other"] = other
+        out["pre_beyond_euler_other"] = int(np.sum((other >= 1.0) & pre))
+    return out
