@@ -160,3 +160,15 @@ def test_bad_input_other_entry_points():
         hook.linear_response(0.5, m_max=-0.1)
     with pytest.raises(ValueError, match="k_h"):
         hook.paper_coefficients(float("nan"))
+
+
+def test_scan_rk4_equals_diffrax_rk4():
+    """The lax.scan RK4 (default) and diffrax with the same RK4 tableau agree to 1e-13."""
+    kw = dict(force=(0.3, -0.2, 0.5), gamma=0.8, n_steps=64)
+    a = hook.solve(0.4, 0.35, n_save=9, **kw)
+    b = hook.solve(0.4, 0.35, n_save=9, solver="diffrax_rk4", **kw)
+    for x, y in ((a.x, b.x), (a.frames, b.frames), (a.kappa, b.kappa)):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=0, atol=1e-13)
+    ea = hook.end_angles(0.4, 0.35, **kw)
+    eb = hook.end_angles(0.4, 0.35, solver="diffrax_rk4", **kw)
+    np.testing.assert_allclose(np.asarray(ea), np.asarray(eb), rtol=0, atol=1e-13)

@@ -6,7 +6,7 @@ import numpy as np
 
 from .._validate import check_finite, check_range, is_concrete
 
-SOLVERS = ("rk4", "tsit5")
+SOLVERS = ("rk4", "diffrax_rk4", "tsit5")
 
 
 def check_k_h(k_h):

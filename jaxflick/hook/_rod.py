@@ -12,6 +12,12 @@ with the body-frame curvature components kappa_i and Gamma = GJ/EI. These follow
 Kirchhoff balance (Eq 2) M' + d3 x F = 0 and the constitutive law (Eq 1)
 M = kappa_1 d1 + kappa_2 d2 + Gamma kappa_3 d3 written in body components.
 
+Integration: the default "rk4" is the classical fixed-step RK4 written as a `lax.scan`
+(diffrax 0.7 has no classical RK4; the same tableau is available through diffrax as
+"diffrax_rk4", which gives the same numbers but costs ~15x more per step on this 15-variable
+system); "tsit5" is diffrax's adaptive Tsit5. All are differentiable (rk4 and diffrax_rk4 in
+forward and reverse mode, tsit5 in reverse mode).
+
 Conventions (documented choices):
 - The undeformed hook lies along +x. The initial frame is d1(0) = y, d2(0) = z, d3(0) = x
   (right-handed: d1 x d2 = d3).
@@ -125,14 +131,14 @@ def _state_from_moment(M0, gamma):
 
 
 def _solver_setup(solver, n_steps, rtol, atol):
-    if solver == "rk4":
+    if solver == "diffrax_rk4":
         return dict(
             solver=RK4(),
             dt0=1.0 / n_steps,
             stepsize_controller=diffrax.ConstantStepSize(),
             max_steps=n_steps,
             # Fixed steps: differentiate through the steps directly, which supports forward
-            # mode (jvp/jacfwd) as well as reverse mode and is faster here than checkpointing.
+            # mode (jvp/jacfwd) as well as reverse mode.
             adjoint=diffrax.DirectAdjoint(),
         )
     return dict(
@@ -145,9 +151,51 @@ def _solver_setup(solver, n_steps, rtol, atol):
     )
 
 
-def _integrate(term, y0, args, saveat, solver, n_steps, rtol, atol):
+def _tree_axpy(a, x, y):
+    return jax.tree_util.tree_map(lambda xi, yi: yi + a * xi, x, y)
+
+
+def _rk4_scan(rhs, y0, args, n_steps, n_save):
+    """Classical RK4 (same tableau as `RK4`) as a lax.scan over n_steps equal steps.
+
+    Returns the states at s = 0, 1/(n_save-1), ..., 1 (leading axis n_save), or at s = 1
+    only (leading axis 1) when n_save is None; n_steps is then rounded up to a multiple of
+    n_save - 1 so that every output is a step point.
+    """
+    n_out = 1 if n_save is None else n_save - 1
+    per = -(-n_steps // n_out)  # ceil
+    h = 1.0 / (per * n_out)
+
+    def step(y, _):
+        k1 = rhs(None, y, args)
+        k2 = rhs(None, _tree_axpy(0.5 * h, k1, y), args)
+        k3 = rhs(None, _tree_axpy(0.5 * h, k2, y), args)
+        k4 = rhs(None, _tree_axpy(h, k3, y), args)
+        incr = jax.tree_util.tree_map(
+            lambda a, b, c, d: (a + 2 * b + 2 * c + d) / 6, k1, k2, k3, k4
+        )
+        return _tree_axpy(h, incr, y), None
+
+    def segment(y, _):
+        y, _ = jax.lax.scan(step, y, None, length=per)
+        return y, y
+
+    yend, ys = jax.lax.scan(segment, y0, None, length=n_out)
+    if n_save is None:
+        return ys
+    return jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
+
+
+def _integrate(rhs, y0, args, solver, n_steps, rtol, atol, n_save=None):
+    """Integrate ds y = rhs(s, y, args) over s in [0, 1]; outputs as `_rk4_scan`."""
+    if solver == "rk4":
+        return _rk4_scan(rhs, y0, args, n_steps, n_save)
+    if n_save is None:
+        saveat = diffrax.SaveAt(t1=True)
+    else:
+        saveat = diffrax.SaveAt(ts=jnp.linspace(0.0, 1.0, n_save))
     return diffrax.diffeqsolve(
-        term,
+        diffrax.ODETerm(rhs),
         t0=0.0,
         t1=1.0,
         y0=y0,
@@ -165,10 +213,7 @@ def _as_f64(*xs):
 def _solve_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, n_save, rtol, atol):
     def one(k_h, m, force, gamma, motor_sign):
         y0 = _state_from_moment(jnp.stack([motor_sign, jnp.zeros_like(m), m]) / k_h, gamma)
-        saveat = diffrax.SaveAt(ts=jnp.linspace(0.0, 1.0, n_save))
-        D, kap, X = _integrate(
-            diffrax.ODETerm(_rhs), y0, (force, gamma), saveat, solver, n_steps, rtol, atol
-        )
+        D, kap, X = _integrate(_rhs, y0, (force, gamma), solver, n_steps, rtol, atol, n_save)
         return HookSolution(s=jnp.linspace(0.0, 1.0, n_save), x=X, frames=D, kappa=kap)
 
     return _vectorize(one, k_h, m, force, gamma, motor_sign)
@@ -222,10 +267,16 @@ def solve(
     - `force`: F_0 L_H^2/EI, shape (3,) or (..., 3); force applied on the cell body by the hook.
     - `gamma`: GJ/EI > 0.
     - `motor_sign`: sgn(M_M), +1 or -1.
-    - `n_steps`: RK4 steps (rk4), or initial step 1/n_steps and max 64 n_steps (tsit5). Static.
-    - `solver`: "rk4" (fixed step, the paper's choice) or "tsit5" (adaptive, rtol/atol).
-    - `n_save`: number of equally spaced output points (static). For rk4 choose
-      n_steps a multiple of n_save - 1 so outputs are step points, not interpolants.
+    - `n_steps`: RK4 steps (rk4, diffrax_rk4), or initial step 1/n_steps and at most
+      64 n_steps steps (tsit5). Static.
+    - `solver`: "rk4" (default: classical fixed-step RK4, the paper's choice, as a lax.scan),
+      "diffrax_rk4" (the same method through `diffrax.diffeqsolve`; identical results to
+      round-off, about 15x slower here because of diffrax's per-step overhead on this small
+      system) or "tsit5" (diffrax adaptive Tsit5 with `rtol`/`atol`; reverse-mode
+      differentiation only).
+    - `n_save`: number of equally spaced output points (static). With "rk4" n_steps is
+      rounded up to a multiple of n_save - 1 so that outputs are step points; with the
+      diffrax solvers outputs between steps are dense-output interpolants.
 
     **Returns:** a `HookSolution` with `s`, `x`, `frames`, `kappa` (batch shape = broadcast
     shape of the arguments).
@@ -259,16 +310,8 @@ def _end_general(M0, dM0, force, gamma, n_steps, solver, rtol, atol):
     """
     y0 = _state_from_moment(M0, gamma)
     dy0 = jax.jvp(lambda M: _state_from_moment(M, gamma), (M0,), (dM0,))[1]
-    saveat = diffrax.SaveAt(t1=True)
     (D, _, X), (dD, _, _) = _integrate(
-        diffrax.ODETerm(_rhs_tangent),
-        (y0, dy0),
-        (force, gamma),
-        saveat,
-        solver,
-        n_steps,
-        rtol,
-        atol,
+        _rhs_tangent, (y0, dy0), (force, gamma), solver, n_steps, rtol, atol
     )
     return D[-1, 2], dD[-1, 2], X[-1]
 
