@@ -32,7 +32,14 @@ import numpy as np
 import optimistix as optx
 
 from ._validate import check_range
-from .swim import Swimmer, _qmul, _rates, quaternion_from_axis, quaternion_to_matrix
+from .swim import (
+    Swimmer,
+    _qmul,
+    _rates,
+    quaternion_from_axis,
+    quaternion_to_matrix,
+    simulate,
+)
 
 __all__ = [
     "CriticalResult",
@@ -43,6 +50,7 @@ __all__ = [
     "fixed_point",
     "kh_sensitivities",
     "line_map",
+    "precession_sweep",
     "return_map",
     "section_orientation",
     "section_points",
@@ -236,16 +244,100 @@ def fixed_point(swimmer: Swimmer, k_h, **kwargs):
     return floquet(swimmer, k_h, **kwargs).c
 
 
-def _rho_minus_one(k_h, sw, n_steps, rtol, atol):
-    c, J, _, _ = _floquet_core(sw, k_h, n_steps, rtol, atol, 40)
-    del c
+def _rho_minus_one(k_h, sw, n_steps):
+    """g(k_h) = spectral radius of dP/dc at the fixed point - 1 (tight inner tolerances)."""
+    _, J, _, _ = _floquet_core(sw, k_h, n_steps, 1e-12, 1e-13, 40)
     return spectral_radius(J) - 1.0
+
+
+def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
+    """Bracketing walk down `k_grid` then Newton, in ONE while loop around jvp(g).
+
+    Every iteration evaluates (g, dg/dk) = jax.jvp(g) at the current k (dg/dk by forward-mode
+    differentiation through the diffrax revolution and, by the implicit function theorem,
+    through the optimistix fixed point). Phase 0 walks the descending grid until g > 0 (the
+    first unstable stiffness from above) and starts Newton at the log-linear interpolation of
+    the bracket; phase 1 is Newton, k <- k - g / g'. One instance of jvp(g) in the graph keeps
+    the compile time down. Returns (k*, Newton steps, bracket (2,)).
+    """
+    n_grid = k_grid.shape[0]
+
+    def gg(k):
+        return jax.jvp(lambda x: _rho_minus_one(x, sw, n_steps), (k,), (jnp.ones_like(k),))
+
+    def cond(st):
+        return ~st["done"]
+
+    def body(st):
+        g, dg = gg(st["k"])
+        k = st["k"]
+        # phase 0: walking the grid from the stiff end
+        found = (st["phase"] == 0) & (g > 0) & (st["i"] > 0)
+        w = st["g_prev"] / (st["g_prev"] - g)
+        k_interp = jnp.exp(jnp.log(st["k_prev"]) + w * (jnp.log(k) - jnp.log(st["k_prev"])))
+        nxt = jnp.minimum(st["i"] + 1, n_grid - 1)
+        ran_out = (st["phase"] == 0) & ~found & (st["i"] + 1 >= n_grid)
+        ran_out = ran_out | ((st["i"] == 0) & (g > 0))  # unstable already at the stiff end
+        # phase 1: Newton
+        step = g / dg
+        k_newton = k - step
+        conv = (st["phase"] == 1) & (jnp.abs(step) <= atol + rtol * jnp.abs(k))
+        k_new = jnp.where(st["phase"] == 1, k_newton, jnp.where(found, k_interp, k_grid[nxt]))
+        bracket = jnp.where(found, jnp.stack([k, st["k_prev"]]), st["bracket"])
+        n_newton = st["n_newton"] + (st["phase"] == 1)
+        return {
+            "i": st["i"] + 1,
+            "phase": jnp.where(found | (st["phase"] == 1), 1, 0),
+            "k": k_new,
+            "k_prev": k,
+            "g_prev": g,
+            "bracket": bracket,
+            "n_newton": n_newton,
+            "done": conv | ran_out | (n_newton >= max_steps),
+            "failed": ran_out | ((n_newton >= max_steps) & ~conv) | ~jnp.isfinite(k_new),
+        }
+
+    st0 = {
+        "i": jnp.asarray(0),
+        "phase": jnp.asarray(0),
+        "k": k_grid[0],
+        "k_prev": k_grid[0],
+        "g_prev": jnp.asarray(-1.0),
+        "bracket": jnp.stack([k_grid[-1], k_grid[0]]),
+        "n_newton": jnp.asarray(0),
+        "done": jnp.asarray(False),
+        "failed": jnp.asarray(False),
+    }
+    st = jax.lax.while_loop(cond, body, st0)
+    k = eqx.error_if(
+        st["k_prev"],
+        st["failed"],
+        "critical_kh: no crossing of max|multiplier| = 1 on the scan grid, or Newton did not "
+        "converge (widen k_range or raise max_steps)",
+    )
+    return k, st["n_newton"], st["bracket"]
+
+
+def _kstar_diff(sw, k_grid, n_steps=32, rtol=1e-10, atol=1e-10, max_steps=30):
+    """k* as a function of the swimmer, forward-mode differentiable (implicit derivative)."""
+    f = jax.custom_jvp(lambda s, g: _critical_loop(s, g, n_steps, rtol, atol, max_steps)[0])
+
+    @f.defjvp
+    def _(primals, tangents):
+        s, g = primals
+        k = f(s, g)
+        _, g_p = jax.jvp(lambda x: _rho_minus_one(k, x, n_steps), (s,), (tangents[0],))
+        _, g_k = jax.jvp(lambda x: _rho_minus_one(x, s, n_steps), (k,), (jnp.ones_like(k),))
+        return k, -g_p / g_k
+
+    return f(sw, k_grid)
 
 
 class CriticalResult(eqx.Module):
     """k_H* and diagnostics: `k_h` (critical stiffness), `newton_steps`, `bracket` (2,) the
-    scan interval that started Newton, `multipliers_below`/`multipliers_above` (2,) complex at
-    k_h (1 -+ `probe`), `multipliers` (2,) at k_h, `complex_pair` (bool: Neimark-Sacker)."""
+    grid interval that started Newton, `multipliers` (2,) complex at k_h,
+    `multipliers_below`/`multipliers_above` (2,) at k_h (1 -+ `probe`), `complex_pair`
+    (bool: a complex pair crosses the unit circle, Neimark-Sacker)."""
 
     k_h: jnp.ndarray
     newton_steps: jnp.ndarray
@@ -256,36 +348,10 @@ class CriticalResult(eqx.Module):
     complex_pair: jnp.ndarray
 
 
-def _critical_core(sw, k_scan, n_steps, rtol, atol, max_steps):
-    g_scan = jax.vmap(lambda k: _rho_minus_one(k, sw, n_steps, 1e-9, 1e-10))(k_scan)
-    cross = (g_scan[:-1] > 0) & (g_scan[1:] <= 0)
-    any_cross = jnp.any(cross)
-    idx = jnp.where(any_cross, jnp.max(jnp.where(cross, jnp.arange(cross.size), -1)), 0)
-    k_lo, k_hi = k_scan[idx], k_scan[idx + 1]
-    g_lo, g_hi = g_scan[idx], g_scan[idx + 1]
-    # start at the log-linear interpolation of the crossing
-    w = g_lo / (g_lo - g_hi)
-    k0 = jnp.exp(jnp.log(k_lo) + w * (jnp.log(k_hi) - jnp.log(k_lo)))
-    k0 = eqx.error_if(
-        k0,
-        ~any_cross,
-        "critical_kh: rho(k_h) - 1 does not change sign from + to - on the scan interval",
-    )
-    sol = optx.root_find(
-        lambda k, args: _rho_minus_one(k, args, n_steps, 1e-12, 1e-13),
-        optx.Newton(rtol=rtol, atol=atol),
-        k0,
-        args=sw,
-        max_steps=max_steps,
-        adjoint=optx.ImplicitAdjoint(),
-        throw=True,
-    )
-    return sol.value, sol.stats["num_steps"], jnp.stack([k_lo, k_hi])
-
-
 def _scan_grid(k_range, n_scan):
+    """Descending log-spaced grid from k_range[1] to k_range[0]."""
     lo, hi = k_range
-    return jnp.exp(jnp.linspace(jnp.log(lo), jnp.log(hi), n_scan))
+    return jnp.exp(jnp.linspace(jnp.log(hi), jnp.log(lo), n_scan))
 
 
 def _check_scan(k_range, n_scan):
@@ -296,14 +362,8 @@ def _check_scan(k_range, n_scan):
 
 
 @eqx.filter_jit
-def _critical_jit(sw, k_scan, probe, n_steps, rtol, atol, max_steps):
-    k, nit, bracket = _critical_core(sw, k_scan, n_steps, rtol, atol, max_steps)
-    mults = []
-    for kk in (k, k * (1 - probe), k * (1 + probe)):
-        _, J, _, _ = _floquet_core(sw, kk, n_steps, 1e-12, 1e-13, 40)
-        mults.append(jnp.linalg.eigvals(J))
-    cplx = jnp.abs(jnp.imag(mults[0][0])) > 0
-    return CriticalResult(k, nit, bracket, mults[0], mults[1], mults[2], cplx)
+def _critical_jit(sw, k_grid, n_steps, rtol, atol, max_steps):
+    return _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps)
 
 
 def critical_kh(
@@ -319,36 +379,36 @@ def critical_kh(
 ) -> CriticalResult:
     """Critical hook stiffness k_H*: the root of max|multiplier|(k_h) - 1 (paper §III.A).
 
-    A vmapped scan of rho(k_h) on `n_scan` log-spaced values in `k_range` brackets the
-    largest k_h where the orbit turns unstable (rho - 1 goes from + to - with increasing k_h);
-    optimistix Newton then converges from the interpolated crossing, its derivative d rho/d k_h
-    obtained by forward-mode differentiation through the fixed point (implicit function
-    theorem, optimistix ImplicitAdjoint) and the diffrax revolution: no finite differences.
-    Differentiable in the swimmer's arrays (implicit differentiation again).
+    Walking down a log-spaced grid of `n_scan` values from k_range[1] brackets the stiffest
+    k_h where the orbit is unstable; Newton then converges from the interpolated crossing, its
+    derivative d rho/d k_h by forward-mode differentiation through the fixed point (implicit
+    function theorem, optimistix ImplicitAdjoint) and the diffrax revolution: no finite
+    differences. The multipliers at and on both sides of k_H* come from `floquet`.
+    For derivatives of k_H* with respect to the swimmer use `kh_sensitivities` (implicit).
 
-    **Arguments:** `swimmer`, `k_range` (lo, hi) > 0, `n_scan` >= 2 (static), `probe`
-    relative offset at which the multipliers on both sides are reported, `n_steps` per
-    revolution, Newton `rtol`, `atol`, `max_steps` (non-convergence raises).
+    **Arguments:** `swimmer`, `k_range` (lo, hi) > 0, `n_scan` >= 2, `probe` relative offset
+    for the side multipliers, `n_steps` per revolution, Newton `rtol`, `atol`, `max_steps`
+    (no bracket or no convergence raises).
     **Returns:** `CriticalResult`.
     """
     _check_scan(k_range, n_scan)
     check_range("probe", probe, low=0.0, high=0.5)
-    return _critical_jit(
-        swimmer,
-        _scan_grid(k_range, int(n_scan)),
-        jnp.asarray(probe, float),
-        n_steps,
-        rtol,
-        atol,
-        max_steps,
+    _check_n_steps(n_steps)
+    k, nit, bracket = _critical_jit(
+        swimmer, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps
+    )
+    fl = [floquet(swimmer, kk, n_steps=n_steps) for kk in (k, k * (1 - probe), k * (1 + probe))]
+    m = fl[0].multipliers
+    return CriticalResult(
+        k, nit, bracket, m, fl[1].multipliers, fl[2].multipliers, jnp.abs(jnp.imag(m[0])) > 0
     )
 
 
 @eqx.filter_jit
-def _batch_jit(sw, body_resistances, k_scan, n_steps, rtol, atol, max_steps):
+def _batch_jit(sw, body_resistances, k_grid, n_steps, rtol, atol, max_steps):
     def one(Rb):
         s = eqx.tree_at(lambda m: m.body_resistance, sw, Rb)
-        return _critical_core(s, k_scan, n_steps, rtol, atol, max_steps)[0]
+        return _critical_loop(s, k_grid, n_steps, rtol, atol, max_steps)[0]
 
     return jax.vmap(one)(body_resistances)
 
@@ -369,37 +429,97 @@ def critical_kh_batch(
     **Arguments:** `swimmer` (template: flagellum, hook model, motor torque),
     `body_resistances` (B, 6, 6) body resistance matrices about the attachment point (e.g.
     `jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, gap=0.0))(bodies)` for a batched
-    `CellBody`), other arguments as `critical_kh`.
+    `CellBody`, or stacked `stokes.body_resistance` results), other arguments as `critical_kh`.
     **Returns:** (B,) critical k_h.
     """
     R = jnp.asarray(body_resistances, float)
     if R.ndim != 3 or R.shape[1:] != (6, 6):
         raise ValueError(f"body_resistances has shape {R.shape}; expected shape (B, 6, 6)")
     _check_scan(k_range, n_scan)
+    _check_n_steps(n_steps)
     return _batch_jit(swimmer, R, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
 
 
 def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_steps: int = 32):
-    """Logarithmic sensitivities d ln k_H* / d ln p of k_H* to named geometric parameters.
+    """Logarithmic sensitivities d ln k_H* / d ln p of k_H* to named parameters.
 
     Forward-mode autodiff through `build` (the resistance assembly) and the implicit
-    derivative of the root k_H* (and, inside it, of the fixed point).
+    derivative of the root k_H* (dk* = -g_p dp / g_k, g = rho - 1) and, inside g, of the
+    fixed point. Forward mode only (the revolution uses diffrax ForwardMode).
 
     **Arguments:** `build(params) -> Swimmer` (differentiable in `params`), `params` a dict
     name -> positive scalar, other arguments as `critical_kh`.
     **Returns:** `(k_star, {name: d ln k*/d ln p})`.
     """
     _check_scan(k_range, n_scan)
+    _check_n_steps(n_steps)
     names = sorted(params)
     p0 = jnp.array([float(params[n]) for n in names])
-    k_scan = _scan_grid(k_range, int(n_scan))
+    k_grid = _scan_grid(k_range, int(n_scan))
 
     def f(logp):
         sw = build(dict(zip(names, jnp.exp(logp))))
-        return jnp.log(_critical_core(sw, k_scan, n_steps, 1e-10, 1e-10, 30)[0])
+        v = jnp.log(_kstar_diff(sw, k_grid, n_steps))
+        return v, v
 
-    lk, grads = jax.jit(lambda x: (f(x), jax.jacfwd(f)(x)))(jnp.log(p0))
+    grads, lk = jax.jit(jax.jacfwd(f, has_aux=True))(jnp.log(p0))
     return float(jnp.exp(lk)), {n: float(g) for n, g in zip(names, grads)}
+
+
+@eqx.filter_jit
+def _sweep_jit(sw, ks, n_revolutions, window, samples_per_revolution, rtol, atol):
+    def one(k):
+        tr = simulate(
+            sw,
+            k,
+            n_revolutions,
+            samples_per_revolution=samples_per_revolution,
+            rtol=rtol,
+            atol=atol,
+        )
+        n = int(round(window * n_revolutions * samples_per_revolution)) + 1
+        th = tr.theta[-n:]
+        rad = jnp.sqrt(tr.tip[-n:, 1] ** 2 + tr.tip[-n:, 2] ** 2)
+        return jnp.min(th), jnp.max(th), jnp.max(rad), jnp.max(tr.theta)
+
+    return jax.vmap(one)(ks)
+
+
+def precession_sweep(
+    swimmer: Swimmer,
+    k_values,
+    *,
+    n_revolutions: float = 300.0,
+    window: float = 0.2,
+    samples_per_revolution: int = 16,
+    rtol: float = 1e-8,
+    atol: float = 1e-9,
+) -> dict:
+    """Long-time trajectory size against k_h from one vmapped set of runs (paper Fig 3d).
+
+    Each run starts with the flagellum along x (as in the paper) and lasts `n_revolutions`;
+    the long-time window is the last `window` fraction. Near k_H* the growth per revolution is
+    ~|multiplier| - 1, so runs there have not saturated: compare with the multipliers.
+
+    **Arguments:** `swimmer`, `k_values` (n,), `n_revolutions`, `window` in (0, 1],
+    `samples_per_revolution`, `rtol`, `atol` (static).
+    **Returns:** dict of (n,) arrays: `theta_min`, `theta_max` (rad) and `radius` (m; largest
+    distance of the flagellum end point from the body axis) in the window, and
+    `theta_max_all` (rad, whole run).
+    """
+    check_range("window", window, low=0.0, high=1.0)
+    check_range("n_revolutions", n_revolutions, low=0.0)
+    ks = jnp.atleast_1d(jnp.asarray(k_values, float))
+    tmin, tmax, rad, tall = _sweep_jit(
+        swimmer,
+        ks,
+        float(n_revolutions),
+        float(window),
+        int(samples_per_revolution),
+        float(rtol),
+        float(atol),
+    )
+    return {"theta_min": tmin, "theta_max": tmax, "radius": rad, "theta_max_all": tall}
 
 
 # ------------------------------------------------------------------ host-side cross-checks

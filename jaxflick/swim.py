@@ -151,10 +151,13 @@ class LinearHook(AbstractHookModel):
     Derivation of the sense: a torque m z on the body bends the hook end to azimuth phi_M
     measured from y = z x x, i.e. unit(r_perp) = Rot_x(phi_M) (n x x); hence
     n = x x Rot_x(-phi_M) unit(r_perp) = Rot_x(-phi_M) unit(x x r). With M_M < 0, phi_M < 0.
+    `reverse_phi=True` rotates by +phi_M instead: inconsistent with the hook solution, offered
+    only to show how much the precession amplitude depends on this sense (REFERENCES.md).
     """
 
     coefficients: str = eqx.field(static=True, default="ours")
     m_max: float = eqx.field(static=True, default=0.5)
+    reverse_phi: bool = eqx.field(static=True, default=False)
 
     def __check_init__(self):
         if self.coefficients not in ("ours", "paper", "tangent"):
@@ -186,7 +189,7 @@ class LinearHook(AbstractHookModel):
         small = s < 1e-6
         ratio = jnp.where(small, 1.0 + s**2 / 6, theta / jnp.where(small, 1.0, s))
         m = theta / a_th
-        phi_m = motor_sign * (a_ph * m + b_ph)
+        phi_m = motor_sign * (a_ph * m + b_ph) * (-1.0 if self.reverse_phi else 1.0)
         c, sn = jnp.cos(-phi_m), jnp.sin(-phi_m)
         rot = jnp.array([[1.0, 0.0, 0.0], [0.0, c, -sn], [0.0, sn, c]])
         return rot @ (xr * ratio / a_th)
