@@ -63,7 +63,8 @@ def test_fixed_point_and_jacobian(sw, flo):
 def test_orbit_stable_above_unstable_below(flo):
     f1, f36 = flo[1.0], flo[0.36]
     print(
-        f"\nk_H = 1: multipliers {np.asarray(f1.multipliers)}, |.| = {float(f1.spectral_radius):.5f}"
+        f"\nk_H = 1: multipliers {np.asarray(f1.multipliers)}, "
+        f"|.| = {float(f1.spectral_radius):.5f}"
         f"\nk_H = 0.36: multipliers {np.asarray(f36.multipliers)}, |.| = "
         f"{float(f36.spectral_radius):.5f}"
         f"\norbit centre theta* = {np.degrees(float(f1.theta_star)):.2e} deg (k_H=1), "
