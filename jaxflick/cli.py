@@ -12,6 +12,7 @@ _COMMANDS = (
     "jaxflick.commands.loads",
     "jaxflick.commands.synth",
     "jaxflick.commands.fit",
+    "jaxflick.commands.stability",
 )
 
 

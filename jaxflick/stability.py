@@ -48,6 +48,8 @@ __all__ = [
     "critical_kh_batch",
     "floquet",
     "fixed_point",
+    "geometry_builder",
+    "GEOMETRY_PARAMETERS",
     "kh_sensitivities",
     "line_map",
     "precession_sweep",
@@ -440,6 +442,58 @@ def critical_kh_batch(
     return _batch_jit(swimmer, R, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
 
 
+GEOMETRY_PARAMETERS = (
+    "body_length",
+    "body_width",
+    "pitch",
+    "helix_radius",
+    "contour_length",
+    "filament_radius",
+)
+
+
+def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 400):
+    """A differentiable `build(params) -> Swimmer` for `kh_sensitivities`.
+
+    Closed-form spheroid body (`stokes.spheroid_resistance`, gap 0) and resistive-force-theory
+    flagellum (`swim.rft_flagellum_resistance`): both differentiable in the geometry (the
+    Stokeslet matrices need concrete point counts). Parameters (SI): `GEOMETRY_PARAMETERS`;
+    missing ones take Table I values. **Returns:** `(build, table1)`, table1 the default dict.
+    """
+    from . import params as prm
+    from . import stokes, swim
+
+    b0, f0 = prm.CellBody(), prm.Flagellum()
+    table1 = {
+        "body_length": float(b0.length),
+        "body_width": float(b0.width),
+        "pitch": float(f0.pitch),
+        "helix_radius": float(f0.helix_radius),
+        "contour_length": float(f0.length),
+        "filament_radius": float(f0.filament_radius),
+    }
+
+    def build(p):
+        q = {**table1, **p}
+        body = prm.CellBody(length=q["body_length"], width=q["body_width"])
+        flag = prm.Flagellum(
+            pitch=q["pitch"],
+            helix_radius=q["helix_radius"],
+            length=q["contour_length"],
+            filament_radius=q["filament_radius"],
+        )
+        fluid = prm.Fluid()
+        return swim.Swimmer(
+            body_resistance=stokes.spheroid_resistance(body, fluid, gap=0.0),
+            flagellum_resistance=swim.rft_flagellum_resistance(flag, fluid, n=n_rft),
+            tip=jnp.zeros(3),
+            motor_torque=motor_torque,
+            hook_model=swim.LinearHook() if hook_model is None else hook_model,
+        )
+
+    return build, table1
+
+
 def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_steps: int = 32):
     """Logarithmic sensitivities d ln k_H* / d ln p of k_H* to named parameters.
 
@@ -467,9 +521,9 @@ def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_
 
 
 @eqx.filter_jit
-def _sweep_jit(sw, ks, n_revolutions, window, samples_per_revolution, rtol, atol):
-    def one(k):
-        tr = simulate(
+def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol):
+    return jax.vmap(
+        lambda k: simulate(
             sw,
             k,
             n_revolutions,
@@ -477,12 +531,7 @@ def _sweep_jit(sw, ks, n_revolutions, window, samples_per_revolution, rtol, atol
             rtol=rtol,
             atol=atol,
         )
-        n = int(round(window * n_revolutions * samples_per_revolution)) + 1
-        th = tr.theta[-n:]
-        rad = jnp.sqrt(tr.tip[-n:, 1] ** 2 + tr.tip[-n:, 2] ** 2)
-        return jnp.min(th), jnp.max(th), jnp.max(rad), jnp.max(tr.theta)
-
-    return jax.vmap(one)(ks)
+    )(ks)
 
 
 def precession_sweep(
@@ -494,6 +543,7 @@ def precession_sweep(
     samples_per_revolution: int = 16,
     rtol: float = 1e-8,
     atol: float = 1e-9,
+    keep_trajectories: bool = False,
 ) -> dict:
     """Long-time trajectory size against k_h from one vmapped set of runs (paper Fig 3d).
 
@@ -502,24 +552,34 @@ def precession_sweep(
     ~|multiplier| - 1, so runs there have not saturated: compare with the multipliers.
 
     **Arguments:** `swimmer`, `k_values` (n,), `n_revolutions`, `window` in (0, 1],
-    `samples_per_revolution`, `rtol`, `atol` (static).
+    `samples_per_revolution`, `rtol`, `atol` (static), `keep_trajectories`.
     **Returns:** dict of (n,) arrays: `theta_min`, `theta_max` (rad) and `radius` (m; largest
-    distance of the flagellum end point from the body axis) in the window, and
-    `theta_max_all` (rad, whole run).
+    distance of the flagellum end point from the body axis) in the window, `theta_max_all`
+    (rad, whole run); with `keep_trajectories`, `trajectories` (a batched `swim.Trajectory`).
     """
     check_range("window", window, low=0.0, high=1.0)
     check_range("n_revolutions", n_revolutions, low=0.0)
     ks = jnp.atleast_1d(jnp.asarray(k_values, float))
-    tmin, tmax, rad, tall = _sweep_jit(
+    tr = _sweep_jit(
         swimmer,
         ks,
         float(n_revolutions),
-        float(window),
         int(samples_per_revolution),
         float(rtol),
         float(atol),
     )
-    return {"theta_min": tmin, "theta_max": tmax, "radius": rad, "theta_max_all": tall}
+    n = int(round(window * n_revolutions * samples_per_revolution)) + 1
+    th = tr.theta[:, -n:]
+    rad = jnp.sqrt(tr.tip[:, -n:, 1] ** 2 + tr.tip[:, -n:, 2] ** 2)
+    out = {
+        "theta_min": jnp.min(th, axis=1),
+        "theta_max": jnp.max(th, axis=1),
+        "radius": jnp.max(rad, axis=1),
+        "theta_max_all": jnp.max(tr.theta, axis=1),
+    }
+    if keep_trajectories:
+        out["trajectories"] = tr
+    return out
 
 
 # ------------------------------------------------------------------ host-side cross-checks

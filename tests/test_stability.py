@@ -182,3 +182,20 @@ def test_bad_input(sw):
         st.critical_kh(sw, k_range=(1.0, 0.5))
     with pytest.raises(ValueError, match="n_scan"):
         st.critical_kh(sw, n_scan=1)
+
+
+@pytest.mark.slow
+def test_geometry_sensitivities_vs_fd():
+    """d ln k*/d ln p through the closed-form/RFT resistance assembly vs finite differences."""
+    build, table1 = st.geometry_builder(swim.LinearHook("tangent"))
+    names = ("body_length", "pitch")
+    k0, sens = st.kh_sensitivities(build, {n: table1[n] for n in names})
+    grid = st._scan_grid((0.25, 2.0), 10)
+    kfun = jax.jit(lambda p: st._critical_loop(build(p), grid, 32, 1e-12, 1e-12, 30)[0])
+    print(f"\nk* = {k0:.6f} (closed-form body + RFT flagellum, tangent hook)")
+    for n in names:
+        fd = central_difference(
+            lambda lp: float(jnp.log(kfun({n: jnp.exp(lp)}))), np.log(table1[n]), rel_step=1e-4
+        )
+        print(f"d ln k*/d ln {n}: autodiff {sens[n]:.6f}, finite difference {fd:.6f}")
+        np.testing.assert_allclose(sens[n], fd, rtol=1e-3, atol=1e-5)

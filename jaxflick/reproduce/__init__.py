@@ -22,6 +22,7 @@ from ._report import write_report
 STAGES: tuple[tuple[str, str], ...] = (
     ("hook", "jaxflick.reproduce.hook"),
     ("hydrodynamics", "jaxflick.reproduce.hydrodynamics"),
+    ("stability", "jaxflick.reproduce.stability"),
     ("runs", "jaxflick.reproduce.runs"),
 )
 

@@ -1,0 +1,131 @@
+"""Reproduce stage "stability": k_H*, Floquet multipliers, orbit centre and Fig 3 (b, c, d).
+
+Full mode: regularized-Stokeslet resistance matrices (`stokes.body_resistance` with the
+flagellum at the pole, gap 0, and `stokes.flagellum_resistance`, default resolutions, cached on
+disk) and our own linear hook response (`hook.linear_response`). Quick mode (tests): the
+closed-form spheroid body and the resistive-force-theory flagellum
+(`swim.rft_flagellum_resistance`),
+shorter runs and a coarser sweep -- its numbers are labelled as such in the summary.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import jax
+import numpy as np
+
+PAPER_KH_STAR = 0.552
+
+
+def build_swimmer(quick: bool, hook_model=None):
+    """The Table I mean-geometry swimmer used by the stage (see module docstring)."""
+    from .. import params, swim
+
+    body, flag, fluid = params.CellBody(), params.Flagellum(), params.Fluid()
+    if quick:
+        return swim.Swimmer.from_params(
+            body, flag, fluid, hook_model, body_method="spheroid", flagellum_method="rft"
+        ), "closed-form spheroid + RFT"
+    return (
+        swim.Swimmer.from_params(body, flag, fluid, hook_model),
+        "regularized Stokeslets (stokes.body_resistance, gap 0; stokes.flagellum_resistance)",
+    )
+
+
+def compute(quick: bool) -> dict:
+    """Everything Fig 3 and the summary need, as a dict (see `plots.fig3`)."""
+    from .. import stability as st
+
+    sw, source = build_swimmer(quick)
+    crit = st.critical_kh(sw)
+    k_star = float(crit.k_h)
+    flo = {k: st.floquet(sw, k) for k in (1.0, 0.36)}
+    spr = 16
+    n_k, n_rev = (40, 60.0) if quick else (64, 300.0)
+    # one vmapped sweep (one compilation) also gives the panel (b), (c) trajectories
+    ks = np.unique(np.concatenate([np.linspace(0.3, 1.0, n_k - 2), [0.36, 1.0]]))
+    sweep = st.precession_sweep(
+        sw, ks, n_revolutions=n_rev, samples_per_revolution=spr, keep_trajectories=True
+    )
+    trs = sweep["trajectories"]
+
+    def pick(k):
+        i = int(np.argmin(np.abs(ks - k)))
+        return jax.tree_util.tree_map(lambda x: x[i], trs)
+
+    traj_b, traj_c = pick(1.0), pick(0.36)
+    n_b = n_c = n_rev
+    below = ks < k_star
+    return dict(
+        swimmer=sw,
+        source=source,
+        crit=crit,
+        k_star=k_star,
+        floquet=flo,
+        traj_b=traj_b,
+        traj_c=traj_c,
+        k_b=1.0,
+        k_c=0.36,
+        samples_per_rev=spr,
+        transient_b=n_b - 2,
+        last_b=2,
+        transient_c=n_c * 0.7,
+        last_c=n_c * 0.3,
+        k_sweep=ks,
+        theta_min=np.asarray(sweep["theta_min"]),
+        theta_max=np.asarray(sweep["theta_max"]),
+        radius=np.asarray(sweep["radius"]),
+        max_deflection=float(np.max(np.asarray(sweep["theta_max"])[below]))
+        if np.any(below)
+        else float("nan"),
+        n_revolutions_sweep=n_rev,
+        motor_torque=float(sw.motor_torque),
+    )
+
+
+def _c(z):
+    z = complex(z)
+    return [round(z.real, 6), round(z.imag, 6)]
+
+
+def run(out: pathlib.Path, quick: bool) -> dict:
+    """Write fig3.png into `out` and return the summary entries (k_H*, multipliers, theta*)."""
+    from ..plots._stability import fig3
+
+    out = pathlib.Path(out)
+    d = compute(quick)
+    fig3(d).savefig(out / "fig3.png", dpi=130)
+    crit, flo = d["crit"], d["floquet"]
+    return {
+        "resistance_source": d["source"],
+        "hook_model": "linear, our coefficients (hook.linear_response, anchored fit, m_max 0.5)",
+        "kh_star": {
+            "ours": d["k_star"],
+            "paper": PAPER_KH_STAR,
+            "note": "root of max|Floquet multiplier| - 1 by Newton with implicit derivative; "
+            f"{int(crit.newton_steps)} Newton steps"
+            + (" (quick mode: closed-form/RFT matrices, not the paper's)" if quick else ""),
+        },
+        "multipliers_at_kh_star": [_c(z) for z in np.asarray(crit.multipliers)],
+        "multipliers_below_kh_star": [_c(z) for z in np.asarray(crit.multipliers_below)],
+        "multipliers_above_kh_star": [_c(z) for z in np.asarray(crit.multipliers_above)],
+        "neimark_sacker_complex_pair": bool(crit.complex_pair),
+        "multipliers_kh_1.0": [_c(z) for z in np.asarray(flo[1.0].multipliers)],
+        "multipliers_kh_0.36": [_c(z) for z in np.asarray(flo[0.36].multipliers)],
+        "theta_star_deg": {
+            "ours": float(np.degrees(max(float(f.theta_star) for f in flo.values()))),
+            "paper": 0.01,
+            "note": "orbit centre (time-mean axis over one revolution), max over k_H = 1, 0.36;"
+            " paper: theta* < 0.01 deg",
+        },
+        "orbit_theta_deg_kh_1.0": float(np.degrees(flo[1.0].theta_range[1])),
+        "max_precession_deflection_deg": {
+            "ours": float(np.degrees(d["max_deflection"])),
+            "paper": 60.0,
+            "note": "largest theta_max over the sweep for k_H < k_H* after "
+            f"{d['n_revolutions_sweep']:.0f} revolutions from the axis; paper: 'well below "
+            "60 deg'. Beyond ~55 deg the linear hook fit itself is outside its validity.",
+        },
+        "theta_max_kh_0.36_deg": float(np.degrees(np.max(np.asarray(d["traj_c"].theta)))),
+    }
