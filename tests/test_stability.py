@@ -199,3 +199,28 @@ def test_geometry_sensitivities_vs_fd():
         )
         print(f"d ln k*/d ln {n}: autodiff {sens[n]:.6f}, finite difference {fd:.6f}")
         np.testing.assert_allclose(sens[n], fd, rtol=1e-3, atol=1e-5)
+
+
+@pytest.mark.slow
+def test_kh_star_vs_flagellum_discretization_and_regularization():
+    """How k_H* moves with the Stokeslet flagellum's points per ring and eps (our hook).
+
+    Prints the table; asserts that the finest two resolutions agree within 2% and that the
+    observed change with eps is smooth (monotone) -- values, not the paper's, are reported.
+    """
+    import jaxflick as jf
+    from jaxflick import stokes
+
+    body, flag, fluid = jf.CellBody(), jf.Flagellum(), jf.Fluid()
+    Rc = stokes.body_resistance(body, fluid, gap=0.0)
+    tip = jnp.zeros(3)
+    rows = []
+    for npr, er in ((4, 0.35), (5, 0.35), (6, 0.35), (7, 0.35), (7, 0.25), (7, 0.5)):
+        Rf = stokes.flagellum_resistance(flag, fluid, n_per_ring=npr, eps_ratio=er)
+        sw = swim.Swimmer(Rc, Rf, tip, hook_model=swim.LinearHook("ours"))
+        rows.append((npr, er, float(st.critical_kh(sw).k_h)))
+        print(f"n_per_ring = {npr}, eps_ratio = {er}: k_H* = {rows[-1][2]:.5f}")
+    k_npr = [r[2] for r in rows[:4]]
+    assert abs(k_npr[-1] - k_npr[-2]) < 0.02 * k_npr[-1]
+    k_eps = [rows[4][2], rows[3][2], rows[5][2]]
+    assert (np.diff(k_eps) > 0).all() or (np.diff(k_eps) < 0).all()
