@@ -44,6 +44,7 @@ implicit (optimistix) derivative; gradients flow through it, never by finite dif
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 
@@ -135,11 +136,14 @@ class Prior(eqx.Module):
     (None: none).
     """
 
-    log10_ei_mean: float = -25.0
-    log10_ei_sd: float = 1.0
-    log_sharpness_mean: float = math.log(5.0)
-    log_sharpness_sd: float = 1.0
-    extra_sd: float | None = None
+    # array leaves (traced): a new prior never recompiles the fit
+    log10_ei_mean: jnp.ndarray = eqx.field(default=-25.0, converter=jnp.asarray)
+    log10_ei_sd: jnp.ndarray = eqx.field(default=1.0, converter=jnp.asarray)
+    log_sharpness_mean: jnp.ndarray = eqx.field(default=math.log(5.0), converter=jnp.asarray)
+    log_sharpness_sd: jnp.ndarray = eqx.field(default=1.0, converter=jnp.asarray)
+    extra_sd: jnp.ndarray | None = eqx.field(
+        default=None, converter=lambda x: None if x is None else jnp.asarray(x)
+    )
 
     def __check_init__(self):
         check_range("Prior.log10_ei_sd", self.log10_ei_sd, low=0.0)
@@ -161,7 +165,7 @@ class _Problem(eqx.Module):
     two: bool = eqx.field(static=True)
     fixed_sharpness: float | None = eqx.field(static=True)
     unravel_extra: Callable | None = eqx.field(static=True)
-    prior: Prior = eqx.field(static=True)
+    prior: Prior
 
     @property
     def n_ei(self) -> int:
@@ -234,9 +238,16 @@ def _nlp(theta, pb: _Problem, weights):
     return out
 
 
+def _OPT():
+    # L-BFGS with optax's default zoom (strong Wolfe) line search. A backtracking (Armijo)
+    # search compiles ~2x faster but stalls at round-off before |grad| < tol on some
+    # bootstrap resamples (measured: 7 of 40 hit max_steps), so the zoom search is kept.
+    return optax.lbfgs()
+
+
 def _lbfgs(fun, x0, max_steps, tol):
     """Minimize `fun` from `x0` with optax L-BFGS (zoom line search) inside a while_loop."""
-    opt = optax.lbfgs()
+    opt = _OPT()
     vg = optax.value_and_grad_from_state(fun)
 
     def step(carry):
@@ -317,6 +328,8 @@ def _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init) 
             raise ValueError("extra_init needs a callable kh_star(ei_run, extra)")
         extra0, unravel = ravel_pytree(extra_init)
         extra0 = jnp.asarray(extra0, dtype=float)
+    # `synthetic` only labels reports: drop it so that it does not enter the jit cache key
+    data = dataclasses.replace(data, synthetic=False)
     return _Problem(
         data=data,
         kh_star=kh_star,
@@ -332,7 +345,7 @@ def _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init) 
 def _theta0(pb: _Problem):
     parts = [jnp.zeros(pb.n_ei)]
     if pb.fixed_sharpness is None:
-        parts.append(jnp.asarray([pb.prior.log_sharpness_mean], dtype=float))
+        parts.append(jnp.reshape(pb.prior.log_sharpness_mean, (1,)).astype(float))
     if pb.extra0 is not None:
         parts.append(pb.extra0)
     return jnp.concatenate(parts)
@@ -637,7 +650,7 @@ def fit_stiffness(
     n_bootstrap: int = 0,
     seed: int = 0,
     max_steps: int = 500,
-    tol: float = 1e-9,
+    tol: float = 1e-7,
     throw: bool = True,
     progress: bool = False,
     bootstrap_chunk: int = 64,

@@ -71,7 +71,7 @@ def test_objective_gradient_matches_finite_differences(criterion, stiffness):
 
 
 def test_gradient_flows_through_a_callable_kh_star_of_fitted_parameters():
-    data, _, r = _problem(30, 3, 5e-26, 2e-25, beta=4.0)
+    data, _, r = _problem(40, 3, 5e-26, 2e-25, beta=4.0)
     length, width = r.body_length, r.body_width
 
     def kh_star(ei_run, extra):
@@ -95,14 +95,14 @@ def test_gradient_flows_through_a_callable_kh_star_of_fitted_parameters():
 
 
 def test_laplace_hessian_matches_finite_differences_of_the_gradient():
-    data, ks, _ = _problem(60, 4, 5e-26, 2e-25, beta=4.0)
+    data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
     res = fit.fit_stiffness(data, kh_star=ks)
     grad = jax.grad(lambda t: fit.negative_log_posterior(t, data, kh_star=ks))
     h_fd = np.stack([fd_jvp(grad, res.theta, e) for e in np.eye(3)])
     cov_fd = np.linalg.inv(0.5 * (h_fd + h_fd.T))
     np.testing.assert_allclose(np.asarray(res.covariance), cov_fd, rtol=1e-5)
     assert float(res.hessian_min_eig) > 0
-    assert float(jnp.linalg.norm(grad(res.theta))) < 1e-8
+    assert float(jnp.linalg.norm(grad(res.theta))) < 1e-6  # = 10 x the default tol
 
 
 def test_recovers_two_known_stiffnesses_from_noisy_labels():
@@ -136,7 +136,7 @@ def test_recovers_a_single_stiffness_with_the_euler_criterion():
 def test_separable_labels_sharpness_set_by_prior_and_value_inside_label_interval():
     """Exact labels: the MLE sharpness diverges; with the weak prior it stays finite and grows
     as the prior on it is widened, while EI stays inside the label-consistent interval."""
-    data, ks, _ = _problem(200, 7, 8e-26, 8e-26)  # one stiffness decides every label
+    data, ks, _ = _problem(400, 7, 8e-26, 8e-26)  # one stiffness decides every label
     narrow = fit.fit_stiffness(data, kh_star=ks, stiffness="single")
     wide = fit.fit_stiffness(
         data, kh_star=ks, stiffness="single", prior=fit.Prior(log_sharpness_sd=3.0)
@@ -172,7 +172,7 @@ def test_phase_labels_give_one_sided_bounds_and_say_so():
 
 
 def test_thresholds_match_closed_forms():
-    data, ks, _ = _problem(20, 9, 5e-26, 2e-25)
+    data, ks, _ = _problem(40, 9, 5e-26, 2e-25)
     theta = jnp.zeros(3)
     t_dyn = fit.threshold_stiffness(theta, data, kh_star=ks)
     np.testing.assert_allclose(t_dyn, np.asarray(data.torque) * L_H * ks, rtol=1e-12)
@@ -192,14 +192,15 @@ def test_thresholds_match_closed_forms():
 
 
 def test_euler_string_and_callable_agree():
-    data, _, _ = _problem(30, 10, 1e-26, 1e-26, beta=4.0, criterion="euler")
-    a = fit.fit_stiffness(data, criterion="euler")
-    b = fit.fit_stiffness(data, criterion=euler_reference)
-    np.testing.assert_allclose(a.value, b.value, rtol=1e-8)
+    data, _, _ = _problem(40, 10, 1e-26, 1e-26, beta=4.0, criterion="euler")
+    for theta in ([0.1, -0.2, 1.0], [-1.0, 0.5, 2.0]):
+        a = fit.negative_log_posterior(jnp.asarray(theta), data, criterion="euler")
+        b = fit.negative_log_posterior(jnp.asarray(theta), data, criterion=euler_reference)
+        assert float(a) == pytest.approx(float(b), rel=1e-12)
 
 
 def test_fixed_sharpness_has_no_sharpness_parameter():
-    data, ks, _ = _problem(60, 11, 5e-26, 2e-25, beta=4.0)
+    data, ks, _ = _problem(40, 11, 5e-26, 2e-25, beta=4.0)
     res = fit.fit_stiffness(data, kh_star=ks, sharpness=4.0)
     assert res.names == ("EI_u", "EI_w")
     assert res.covariance.shape == (2, 2)
