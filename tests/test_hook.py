@@ -172,3 +172,59 @@ def test_scan_rk4_equals_diffrax_rk4():
     ea = hook.end_angles(0.4, 0.35, **kw)
     eb = hook.end_angles(0.4, 0.35, solver="diffrax_rk4", **kw)
     np.testing.assert_allclose(np.asarray(ea), np.asarray(eb), rtol=0, atol=1e-13)
+
+
+def test_exact_bending_torque_large_deflection():
+    """Round trip up to the fold of the exact map; beyond it a clear error is raised.
+
+    theta_fold(k_h) from `exact_fold` is checked against the ray formula and the map.
+    Directions with theta up to theta_fold - 3 deg (any phi) invert to |r - r_back| < 1e-10.
+    """
+
+    def dirn(th, ph):
+        return jnp.array([np.cos(th), np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph)])
+
+    ks = jnp.array([0.35, 0.5, 1.0, 2.0])
+    th_f, m_f = hook.exact_fold(ks)
+    print("theta_fold (deg):", np.degrees(np.asarray(th_f)).round(2))
+    for k, tf, mf in zip(np.asarray(ks), np.asarray(th_f), np.asarray(m_f)):
+        d = hook.exact_end_direction(k, jnp.array([0.0, mf]))
+        assert abs(float(hook.angles_from_direction(d)[0]) - tf) < 1e-9
+        for dm in (0.97, 1.03):  # a maximum along the ray
+            d2 = hook.exact_end_direction(k, jnp.array([0.0, dm * mf]))
+            assert float(hook.angles_from_direction(d2)[0]) < tf
+        for ph in (0.0, 1.6, 3.5, 5.2):
+            th = min(tf - np.radians(3.0), np.radians(150.0))
+            r = dirn(th, ph)
+            back = hook.exact_bending_torque(k, r)
+            assert float(jnp.max(jnp.abs(hook.exact_end_direction(k, back) - r))) < 1e-10
+            assert float(jnp.linalg.norm(back)) <= mf
+    with pytest.raises(Exception, match="fold"):
+        hook.exact_bending_torque(0.35, dirn(float(th_f[0]) + 0.1, 0.3))
+
+
+def test_linear_response_gradient():
+    """d(alpha_theta, alpha_phi, beta_phi)/dk_h (reverse and forward) vs central FD: rel 1e-6."""
+    k0 = 0.6
+    f = lambda k: jnp.stack(hook.linear_response(k, n_fit=11))
+    jr = jax.jacrev(f)(k0)
+    jf = jax.jacfwd(f)(k0)
+    fd = central_difference(lambda k: np.asarray(f(k)), k0)
+    np.testing.assert_allclose(np.asarray(jr), fd, rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(jf), np.asarray(jr), rtol=1e-10, atol=1e-12)
+
+
+def test_deflection_bad_input():
+    """The SI wrapper validates its inputs (hook type, finiteness, shapes)."""
+    from jaxflick.params import Hook
+
+    with pytest.raises(ValueError, match="hook"):
+        hook.deflection("not a hook", 2e-18, 1e-18)
+    with pytest.raises(ValueError, match="motor_torque"):
+        hook.deflection(Hook(), float("nan"), 1e-18)
+    with pytest.raises(ValueError, match="bending_torque"):
+        hook.deflection(Hook(), 2e-18, jnp.zeros(3))
+    with pytest.raises(ValueError, match="force"):
+        hook.deflection(Hook(), 2e-18, 1e-18, force=(1e-12, 0.0))
+    with pytest.raises(ValueError, match="direction"):
+        hook.exact_bending_torque(0.5, jnp.array([-1.0, 0.0, 0.0]))

@@ -14,6 +14,7 @@ from ._euler import critical_loads as critical_loads
 from ._euler import euler_criterion as euler_criterion
 from ._exact import exact_bending_torque as exact_bending_torque
 from ._exact import exact_end_direction as exact_end_direction
+from ._exact import exact_fold as exact_fold
 from ._linear import linear_fit_data as linear_fit_data
 from ._linear import linear_response as linear_response
 from ._linear import paper_coefficients as paper_coefficients
@@ -35,6 +36,7 @@ __all__ = [
     "euler_criterion",
     "exact_bending_torque",
     "exact_end_direction",
+    "exact_fold",
     "linear_fit_data",
     "linear_response",
     "paper_coefficients",
