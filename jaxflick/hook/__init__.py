@@ -1,10 +1,20 @@
 """The flagellar hook as an inextensible Kirchhoff rod (paper §II.A-B, Eqs 1-5, Appendix A).
 
-Nondimensional core (unit length L_H, unit force EI/L_H^2, unit moment EI/L_H):
-`solve`, `end_angles` (Eq 3, diffrax RK4 or Tsit5), the exact F_0 = 0, GJ = EI map
-`exact_end_direction` and its inverse `exact_bending_torque`, the Appendix A linear response
-`linear_response` (Eqs 4-5) with `paper_coefficients` (Eq A1, comparison only), and the static
-`euler_criterion`. SI wrappers: `deflection`, `force_effect` (Fig 7).
+Nondimensional core (unit length L_H, unit force EI/L_H^2, unit moment EI/L_H; k_h =
+EI/(|M_M| L_H), m = M_app/|M_M|, moment at s = 0 M(0) = (motor_sign x + m z)/k_h, initial frame
+d1 = y, d2 = z, d3 = x):
+
+- `solve`, `end_angles`: Eq 3 integrated from s = 0 (classical RK4 as a lax.scan by default;
+  diffrax RK4 or adaptive Tsit5 as options); end angles of d3(L_H) as in Fig 2.
+- `exact_end_direction` (F_0 = 0, GJ = EI: a Rodrigues rotation), its inverse
+  `exact_bending_torque` (Newton, implicit derivatives) and `exact_fold` (the largest tilt the
+  inverse reaches on its principal branch).
+- `linear_response` (Eqs 4-5, fitted as in Appendix A; anchored or free-intercept lines),
+  `linear_fit_data` (the fits with their data and errors), `paper_coefficients` (Eq A1, for
+  comparison only).
+- `euler_criterion`, `critical_loads`: static Euler/Greenhill buckling (SI).
+- SI wrappers: `deflection` (a `params.Hook` with torques in N m and force in N) and
+  `force_effect` (Fig 7).
 """
 
 from ._dimensional import Deflection as Deflection

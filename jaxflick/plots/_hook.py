@@ -52,9 +52,11 @@ def fig2_hook_shape(k_h=0.5, m=0.5, *, force=(0.0, 0.0, 0.0), motor_sign=1.0, n_
     parc = e[None] + 0.5 * L * np.stack([0 * p, np.cos(p), np.sin(p)], -1)
     ax.plot(parc[:, 0], parc[:, 1], parc[:, 2], color="tab:purple")
     ax.text(*parc[len(p) // 2], r"$\phi_M$", color="tab:purple")
-    # Loads at s = 0 (applied on the cell body by the hook).
-    ax.quiver(0, 0, 0, -0.3 * motor_sign, 0, 0, color="tab:orange", lw=2)
-    ax.text(-0.35 * motor_sign, 0, 0.03, r"$M_M$", color="tab:orange")
+    # Moments at s = 0 (applied on the cell body by the hook): M_M along x (drawn just
+    # behind the base so it does not hide the hook), M_app along +z.
+    start = -0.38 if motor_sign > 0 else -0.05
+    ax.quiver(start, 0, 0, 0.3 * motor_sign, 0, 0, color="tab:orange", lw=2)
+    ax.text(-0.3, 0, 0.05, r"$M_M$", color="tab:orange")
     ax.quiver(0, 0, 0, 0, 0, 0.3 * np.sign(m) if m else 0.0, color="tab:brown", lw=2)
     ax.text(0, 0, 0.34, r"$M_{app}$", color="tab:brown")
     ax.set_xlabel(r"$x/L_H$")
