@@ -230,6 +230,23 @@ def test_fig7_force_effect():
     assert stats["theta_all"] == pytest.approx(5.53, abs=0.02)
     assert stats["phi_all"] == pytest.approx(16.01, abs=0.02)
     assert stats["displacement_over_L_H"] == pytest.approx(0.565, abs=0.003)
+    # Sign of F_0: F = F_0 is the force the hook applies on the cell body, so F_x > 0 is
+    # tension of the hook. The compressive variant F_0 = (-1, 0, 0.8) pN (a pushing
+    # flagellum) is printed and asserted too: end-tangent shift 5.75% (k_H >= 0.4), 16.0%
+    # overall; |d theta|/theta 4.14% for k_H >= 1/3; displacement 0.551 L_H.
+    rc = {key: np.asarray(v) for key, v in hook.force_effect(k, force=(-1e-12, 0, 0.8e-12)).items()}
+    comp = dict(
+        direction_k_ge_04=np.abs(rc["pct_direction"][big]).max(),
+        direction_all=np.abs(rc["pct_direction"]).max(),
+        theta_k_ge_third=np.abs(rc["pct_theta"][third]).max(),
+        displacement_over_L_H=rc["disp_MF"].max(),
+    )
+    for key, v in comp.items():
+        print(f"Fig 7, compressive F_0 = (-1, 0, 0.8) pN, {key}: ours {v:.3f}")
+    assert comp["direction_k_ge_04"] == pytest.approx(5.75, abs=0.02)
+    assert comp["direction_all"] == pytest.approx(16.04, abs=0.05)
+    assert comp["theta_k_ge_third"] == pytest.approx(4.14, abs=0.02)
+    assert comp["displacement_over_L_H"] == pytest.approx(0.551, abs=0.003)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -264,7 +264,8 @@ def solve(
     **Arguments:**
     - `k_h`: EI/(|M_M| L_H) > 0, scalar or array.
     - `m`: M_app/|M_M| (perpendicular torque along +z), scalar or array.
-    - `force`: F_0 L_H^2/EI, shape (3,) or (..., 3); force applied on the cell body by the hook.
+    - `force`: F_0 L_H^2/EI, shape (3,) or (..., 3): the force applied on the cell body by the
+      hook (= the constant internal force F(s), Eq 2); F_x > 0 means the hook is in tension.
     - `gamma`: GJ/EI > 0.
     - `motor_sign`: sgn(M_M), +1 or -1.
     - `n_steps`: RK4 steps (rk4, diffrax_rk4), or initial step 1/n_steps and at most

@@ -105,6 +105,15 @@ def run(out: Path, quick: bool) -> dict:
         4.0,
         "100 |phi_MF - phi_M| / phi_M, k_H in [0.2, 2]; large at large k_H where phi_M is small",
     )
+    rc = {
+        key: np.asarray(v) for key, v in hook.force_effect(k7, force=(-1e-12, 0.0, 0.8e-12)).items()
+    }
+    summary["force_effect_direction_pct_k_ge_0.4_compressive"] = _cmp(
+        np.abs(rc["pct_direction"][big]).max(),
+        4.0,
+        "as above with F0 = (-1, 0, 0.8) pN: F = F0 is the force on the cell body by the hook, "
+        "so F_x > 0 is tension; this sign compresses the hook (pushing flagellum)",
+    )
     summary["end_displacement_max_over_L_H"] = _cmp(
         r["disp_MF"].max(),
         0.5,
