@@ -42,6 +42,11 @@ def mean_swimmer(speed=TYPICAL_SPEED, *, phases=(0.0,), n_body=None, n_per_ring=
     }
 
 
+def _euler_speed(f, m):
+    """Scale factor q > 0 with q f + (q m)^2 = 1 (loads linear in the swimming speed)."""
+    return (-f + np.sqrt(f**2 + 4 * m**2)) / (2 * m**2)
+
+
 def run(out: Path, quick: bool) -> dict:
     """Compute the stage's numbers and figure into `out`; return summary entries (floats)."""
     from .. import stokes
@@ -99,6 +104,10 @@ def run(out: Path, quick: bool) -> dict:
         "F_over_Fcr_EIu": m["F_x"] / f_cr,
         "M_over_Mcr_EIu": m["M_x"] / m_cr,
         "euler_EIu": m["F_x"] / f_cr + (m["M_x"] / m_cr) ** 2,
+        # loads are linear in speed: speed where F/F_cr + (M/M_cr)^2 = 1 (EI_u), um/s
+        "euler_EIu_speed_um_s": _euler_speed(m["F_x"] / f_cr, m["M_x"] / m_cr)
+        * TYPICAL_SPEED
+        * 1e6,
         "distance_per_flagellar_turn_um": {
             "ours": m["distance_per_flagellar_turn"] * 1e6,
             "paper": 0.113,
