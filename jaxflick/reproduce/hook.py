@@ -67,9 +67,9 @@ def run(out: Path, quick: bool) -> dict:
             f"(ours {a[i]:.4f}, Eq A1 {b[i]:.4f}); anchored least-squares fit over "
             f"M_app/M_M in [0, 0.5], {n_fit} points",
         }
-        summary[f"{name}_max_rel_diff_vs_EqA1"] = float(
-            np.max(diff / np.maximum(np.abs(b), 1e-3 * np.max(np.abs(b))))
-        )
+        # Relative to the coefficient's range (alpha_phi of Eq A1 crosses zero near
+        # 1/k_H = 0.62, where a pointwise relative difference is meaningless).
+        summary[f"{name}_max_diff_over_max_EqA1"] = float(diff.max() / np.max(np.abs(b)))
     k_tab = np.array([2.0, 1.0, 0.5, 1 / 3])
     idx = [int(np.argmin(np.abs(inv_k - 1.0 / k))) for k in k_tab]
     a_t, a_p, b_p = (a[idx] for a in ours)
