@@ -591,12 +591,17 @@ class StiffnessFit(eqx.Module):
         intervals = dict(self.label_interval)
         for name in self.names:
             lo, hi = intervals.get(name, (float("nan"), float("nan")))
-            allow = "" if name not in intervals else f"[{lo:.2e}, {hi:.2e}]"
+            if name not in intervals:
+                allow = ""
+            elif lo > hi:
+                allow = "none (not separable)"
+            else:
+                allow = f"[{lo:.2e}, {hi:.2e}]"
             meas = "" if name not in measured else "{:.2e} +- {:.1e}".format(*measured[name])
-            boot = self.bootstrap_sd(name)
+            boot = "-" if self.bootstrap_theta is None else f"{self.bootstrap_sd(name):.2e}"
             lines.append(
                 f"{name:<10} {self.get(name):>10.3e} {self.laplace_sd(name):>11.2e} "
-                f"{boot:>10.2e} {allow:>24} {meas:>16}"
+                f"{boot:>10} {allow:>24} {meas:>16}"
             )
         return "\n".join(lines)
 

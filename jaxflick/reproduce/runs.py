@@ -21,7 +21,7 @@ L_H = 100e-9
 
 # (runs per phase or None for all, Stokeslet keywords, critical_kh keywords, bootstrap refits)
 _QUICK = dict(
-    n_per_phase=1, stokes={"n_body": 150}, kstar={"n_scan": 4, "n_steps": 16}, n_bootstrap=16
+    n_per_phase=1, stokes={"n_body": 150}, kstar={"n_scan": 4, "n_steps": 16}, n_bootstrap=0
 )
 _FULL = dict(n_per_phase=None, stokes={}, kstar={}, n_bootstrap=200)
 
