@@ -58,6 +58,12 @@ def test_dense_vs_matrix_free():
         rtol=1e-12,
         atol=1e-12 * float(jnp.abs(g @ f).max()),
     )
+    np.testing.assert_allclose(
+        stokes.operator(pts, e, block=64).mv(f),
+        g @ f,
+        rtol=1e-12,
+        atol=1e-12 * float(jnp.abs(g @ f).max()),
+    )
     rhs = stokes.rigid_modes(pts, jnp.zeros(3))[:, :2] * MU
     x_dense = stokes.solve(pts, e, rhs)
     x_gm = stokes.solve(pts, e, rhs, method="gmres", rtol=1e-14, block=64)

@@ -130,7 +130,13 @@ def matvec(points, eps, forces, *, block=256):
 
 
 def operator(points, eps, *, block=256):
-    """The matrix-free G as a `lineax.FunctionLinearOperator` on vectors of shape (3N,)."""
+    """The matrix-free G as a `lineax.FunctionLinearOperator` on vectors of shape (3N,).
+
+    In SI units G ~ 1 / (8 pi eps) ~ 1e7 and point forces ~ 1e-15 N, magnitudes at which
+    lineax's absolute breakdown checks in GMRES misfire; `solve(..., method="gmres")` therefore
+    solves the nondimensional system (lengths in units of the mean eps, unit right-hand side).
+    Use this operator for products, or rescale likewise before an iterative solve.
+    """
     eps = check_points(points, eps)
     pts = jnp.asarray(points, dtype=float)
     n = pts.shape[0]
