@@ -416,7 +416,8 @@ def _thresholds(theta, pb):
         pos = _run_margins(mid, extra, pb) > 0
         return jnp.where(pos, mid, a), jnp.where(pos, b, mid)
 
-    a, b = jax.lax.fori_loop(0, 200, body, (lo, hi))
+    # 60 halvings of the 32-e-fold bracket: log-width 32 / 2^60 ~ 3e-17, below float64 eps
+    a, b = jax.lax.fori_loop(0, 60, body, (lo, hi))
     out = EI_SCALE * jnp.exp(0.5 * (a + b))
     return eqx.error_if(
         out,

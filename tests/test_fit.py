@@ -231,3 +231,33 @@ def test_bad_data_is_a_value_error():
         fit.FitData(torque=[1e-18], force=[1e-12], unstable=[0.5], pre_flick=[True])
     with pytest.raises(ValueError, match=r"FitData.force has shape \(2,\)"):
         fit.FitData(torque=[1e-18], force=[1e-12, 1e-12], unstable=[1.0], pre_flick=[True])
+
+
+@pytest.mark.slow
+def test_gradient_through_stability_kh_star_batch_matches_finite_differences():
+    """k_H* from `stability.critical_kh_batch` as a callable of a fitted parameter (a scale of
+    the body resistance, s = exp(extra)): the fit objective's derivative goes through the
+    implicit derivative of the Floquet root; checked against central differences."""
+    from jaxflick import Fluid, stability, stokes
+    from jaxflick.params import CellBody, Flagellum
+    from jaxflick.swim import Swimmer
+
+    r = runs.synthetic_runs(seed=2, n_pre=1, n_post=1)
+    fluid = Fluid()
+    rb = jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, gap=0.0))(r.bodies())
+    template = Swimmer.from_params(CellBody(), Flagellum(), fluid, body_method="spheroid")
+
+    def kh_star(ei_run, extra):
+        del ei_run
+        return stability.critical_kh_batch(template, rb * jnp.exp(extra), n_scan=4, n_steps=16)
+
+    data = fit.FitData.from_runs(r, np.array([1500e-21, 1500e-21]), np.array([1e-12, 1e-12]))
+    kw = dict(kh_star=kh_star, extra_init=jnp.asarray(0.0))
+    f = lambda t: fit.negative_log_posterior(t, data, **kw)
+    theta = jnp.asarray([0.0, 0.5, 1.0, 0.1])
+    g = jax.grad(f)(theta)
+    e = jnp.asarray([0.0, 0.0, 0.0, 1.0])
+    fd = fd_jvp(f, theta, e, rel_step=1e-4)
+    print(f"d objective / d extra: implicit {float(g[3]):.6g}, central difference {float(fd):.6g}")
+    assert abs(float(g[3])) > 1e-4
+    assert float(g[3]) == pytest.approx(float(fd), rel=1e-4)
