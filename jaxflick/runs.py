@@ -28,6 +28,13 @@ filled on every row.
 "Experimental runs"). `synthetic_runs` draws a stand-in with a fixed seed; the shipped file
 `jaxflick/data/synthetic_runs.csv` is its output (`jaxflick synth` regenerates it) and says
 "synthetic" in its header. Every summary or figure fed by it must say so (`Runs.synthetic`).
+
+**Per-run physics.** `hook_loads` (F_x, M_x of every run at its speed: regularized Stokeslets
+via `jaxflick.stokes.loads_at_speed`, or the 1D model via `jaxflick.rft.loads_at_speed`;
+paper §I.A, Fig 1), `critical_kh` (k_H* of every run's own body, one vmapped
+`jaxflick.stability.critical_kh_batch` call; §III.C, Fig 5) and `classify` (dynamic and Euler
+verdicts with the phase's stiffness). Expensive results are cached on disk
+(`jaxflick._cache.cached_arrays`).
 """
 
 from __future__ import annotations
