@@ -228,3 +228,14 @@ def test_deflection_bad_input():
         hook.deflection(Hook(), 2e-18, 1e-18, force=(1e-12, 0.0))
     with pytest.raises(ValueError, match="direction"):
         hook.exact_bending_torque(0.5, jnp.array([-1.0, 0.0, 0.0]))
+
+
+def test_motor_sign_symmetry():
+    """Reversing the motor keeps theta and negates phi (Eq 5's sgn(M_M); z-mirror symmetry).
+
+    Exact for F = 0 (and for F with F_z -> -F_z): tolerance 1e-12.
+    """
+    for k, m in ((0.5, 0.3), (1.2, 0.45), (0.35, 0.1)):
+        t1, p1 = hook.end_angles(k, m, motor_sign=1.0)
+        t2, p2 = hook.end_angles(k, m, motor_sign=-1.0)
+        assert abs(float(t1 - t2)) < 1e-12 and abs(float(p1 + p2)) < 1e-12
