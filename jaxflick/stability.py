@@ -521,7 +521,7 @@ def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_
 
 
 @eqx.filter_jit
-def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol):
+def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol, max_steps):
     return jax.vmap(
         lambda k: simulate(
             sw,
@@ -530,6 +530,8 @@ def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol):
             samples_per_revolution=samples_per_revolution,
             rtol=rtol,
             atol=atol,
+            max_steps=max_steps,
+            throw=False,
         )
     )(ks)
 
@@ -544,6 +546,7 @@ def precession_sweep(
     rtol: float = 1e-8,
     atol: float = 1e-9,
     keep_trajectories: bool = False,
+    max_steps_per_revolution: int = 100,
 ) -> dict:
     """Long-time trajectory size against k_h from one vmapped set of runs (paper Fig 3d).
 
@@ -552,10 +555,13 @@ def precession_sweep(
     ~|multiplier| - 1, so runs there have not saturated: compare with the multipliers.
 
     **Arguments:** `swimmer`, `k_values` (n,), `n_revolutions`, `window` in (0, 1],
-    `samples_per_revolution`, `rtol`, `atol` (static), `keep_trajectories`.
+    `samples_per_revolution`, `rtol`, `atol` (static), `keep_trajectories`,
+    `max_steps_per_revolution` (step limit; a run at the aligned rate needs ~30).
     **Returns:** dict of (n,) arrays: `theta_min`, `theta_max` (rad) and `radius` (m; largest
     distance of the flagellum end point from the body axis) in the window, `theta_max_all`
-    (rad, whole run); with `keep_trajectories`, `trajectories` (a batched `swim.Trajectory`).
+    (rad, whole run), `success` (bool; a run that hit the step limit -- the flagellum
+    swinging far past the hook's validity -- has NaN window values and is reported, not
+    hidden); with `keep_trajectories`, `trajectories` (a batched `swim.Trajectory`).
     """
     check_range("window", window, low=0.0, high=1.0)
     check_range("n_revolutions", n_revolutions, low=0.0)
@@ -567,15 +573,21 @@ def precession_sweep(
         int(samples_per_revolution),
         float(rtol),
         float(atol),
+        int(max_steps_per_revolution * n_revolutions) + 100,
     )
     n = int(round(window * n_revolutions * samples_per_revolution)) + 1
+    ok = tr.success[:, None]
     th = tr.theta[:, -n:]
     rad = jnp.sqrt(tr.tip[:, -n:, 1] ** 2 + tr.tip[:, -n:, 2] ** 2)
+    nan = jnp.nan
     out = {
-        "theta_min": jnp.min(th, axis=1),
-        "theta_max": jnp.max(th, axis=1),
-        "radius": jnp.max(rad, axis=1),
-        "theta_max_all": jnp.max(tr.theta, axis=1),
+        "theta_min": jnp.where(tr.success, jnp.min(th, axis=1), nan),
+        "theta_max": jnp.where(tr.success, jnp.max(th, axis=1), nan),
+        "radius": jnp.where(tr.success, jnp.max(rad, axis=1), nan),
+        "theta_max_all": jnp.max(
+            jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1
+        ),
+        "success": tr.success,
     }
     if keep_trajectories:
         out["trajectories"] = tr

@@ -440,7 +440,8 @@ class Trajectory(eqx.Module):
     `V` (n, 3) attachment-point velocity (m/s); `body_q` (n, 4) body orientation in the lab;
     `position` (n, 3) attachment point in the lab (m); `V_lab` (n, 3) m/s;
     `spin_phase` (n,) unwrapped azimuth of the flagellum's material y axis about the body axis;
-    `revolution_time` estimated period of one revolution (s).
+    `revolution_time` estimated period of one revolution (s); `success` (bool) False when
+    the integration stopped early (only with `throw=False`; samples after the stop are inf).
     """
 
     t: jnp.ndarray
@@ -455,6 +456,7 @@ class Trajectory(eqx.Module):
     V_lab: jnp.ndarray
     spin_phase: jnp.ndarray
     revolution_time: jnp.ndarray
+    success: jnp.ndarray
 
 
 def _aligned_revolution(sw, Rc, Rf):
@@ -473,13 +475,15 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-9,
     max_steps: int | None = None,
+    throw: bool = True,
 ) -> Trajectory:
     """Time evolution of the swimmer (Tsit5, adaptive, diffrax) from orientation `q0`.
 
     **Arguments:** `swimmer`, `k_h` (scalar; vmappable), `n_revolutions` (static: duration in
     units of the aligned revolution period 2 pi / Omega_x(r = x)), `q0` (4,) initial flagellum
     orientation (default: along x, as in paper Fig 3), `samples_per_revolution` (static),
-    `rtol`, `atol` (step control), `max_steps` (default 400 per revolution).
+    `rtol`, `atol` (step control), `max_steps` (default 400 per revolution), `throw`
+    (False: return with `success = False` instead of raising when max_steps is reached).
     **Returns:** `Trajectory` with n = n_revolutions * samples_per_revolution + 1 samples.
     Paper Eqs 6-8; the orientation is integrated as a quaternion (no polar-angle singularity).
     """
@@ -499,11 +503,14 @@ def simulate(
         float(rtol),
         float(atol),
         max_steps,
+        bool(throw),
     )
 
 
 @eqx.filter_jit
-def _simulate_jit(swimmer, k_h, q0, n_revolutions, samples_per_revolution, rtol, atol, max_steps):
+def _simulate_jit(
+    swimmer, k_h, q0, n_revolutions, samples_per_revolution, rtol, atol, max_steps, throw
+):
     hk = swimmer.hook_model.prepare(k_h)
     Rc, Rf, tau = swimmer._scaled()
     T = _aligned_revolution(swimmer, Rc, Rf)
@@ -522,6 +529,7 @@ def _simulate_jit(swimmer, k_h, q0, n_revolutions, samples_per_revolution, rtol,
         saveat=diffrax.SaveAt(ts=ts),
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
         max_steps=ms,
+        throw=throw,
     )
     qs = sol.ys["q"]
     qs = qs / jnp.linalg.norm(qs, axis=-1, keepdims=True)
@@ -548,4 +556,5 @@ def _simulate_jit(swimmer, k_h, q0, n_revolutions, samples_per_revolution, rtol,
         V_lab=jnp.einsum("nij,nj->ni", Bs, V) * ell / tau,
         spin_phase=spin,
         revolution_time=T * tau,
+        success=sol.result == diffrax.RESULTS.successful,
     )

@@ -56,7 +56,7 @@ def compute(quick: bool) -> dict:
 
     traj_b, traj_c = pick(1.0), pick(0.36)
     n_b = n_c = n_rev
-    below = ks < k_star
+    below = (ks < k_star) & np.asarray(sweep["success"])
     return dict(
         swimmer=sw,
         source=source,
@@ -80,6 +80,10 @@ def compute(quick: bool) -> dict:
         if np.any(below)
         else float("nan"),
         n_revolutions_sweep=n_rev,
+        n_failed=int(np.sum(~np.asarray(sweep["success"]))),
+        k_failed_max=float(np.max(ks[~np.asarray(sweep["success"])]))
+        if np.any(~np.asarray(sweep["success"]))
+        else float("nan"),
         motor_torque=float(sw.motor_torque),
     )
 
@@ -127,5 +131,12 @@ def run(out: pathlib.Path, quick: bool) -> dict:
             f"{d['n_revolutions_sweep']:.0f} revolutions from the axis; paper: 'well below "
             "60 deg'. Beyond ~55 deg the linear hook fit itself is outside its validity.",
         },
-        "theta_max_kh_0.36_deg": float(np.degrees(np.max(np.asarray(d["traj_c"].theta)))),
+        "theta_max_kh_0.36_deg": float(np.degrees(np.nanmax(np.asarray(d["traj_c"].theta)))),
+        "sweep_runs_stopped": {
+            "count": d["n_failed"],
+            "largest_k_h": d["k_failed_max"],
+            "note": "runs whose flagellum swung so far (theta -> 180 deg, far outside the "
+            "linear hook's validity) that the step limit was reached; excluded from the max "
+            "deflection and drawn as gaps in Fig 3d",
+        },
     }
