@@ -1,0 +1,126 @@
+"""Linearly implicit adaptive time stepping: the 2-stage Rosenbrock method ROS2 with a JAX
+Jacobian and embedded error control (Verwer, Spee, Blom & Hundsdorfer 1999, SIAM J. Sci.
+Comput. 20, 1456; Hairer & Wanner, Solving ODEs II, §IV.7).
+
+For y' = f(t, y), J = df/dy (jax.jacfwd), f_t = df/dt (jax.jvp), gamma = 1 + 1/sqrt(2),
+W = I - gamma h J (one LU per attempted step):
+    W k1 = h f(t, y) + gamma h^2 f_t
+    W k2 = h f(t + h, y + k1) - 2 k1 - gamma h^2 f_t
+    y_{n+1} = y + 3/2 k1 + 1/2 k2,   error estimate e = 1/2 (k1 + k2) (vs the embedded
+    first-order y + k1).
+(error estimate filtered as W^{-1} e, Shampine's device, because the raw estimate does not
+vanish on very stiff components). ROS2 is L-stable and second order for any J (a W-method),
+so the step is limited by accuracy on the motion, not by
+the stiff modes. Step control: e scaled by atol + rtol |y| (RMS), h_new = h min(2, max(0.2,
+0.9 err^{-1/2})); a step with err > 1 is rejected. After each accepted step `project` (e.g.
+quaternion renormalization) is applied.
+
+Two loop forms: `while` (lax.while_loop, stops when done; forward-mode differentiable) and
+`scan` (a fixed `max_steps` lax.scan with finished iterations skipped by lax.cond and each
+iteration checkpointed, so reverse-mode gradients through the whole time stepping work).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import jax.scipy.linalg as jsl
+
+GAMMA = 1.0 + 1.0 / jnp.sqrt(2.0)
+
+
+def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10_000,
+               project=None, loop="while", jac=None):
+    """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
+
+    **Arguments:** `fun(t, y) -> (n,)`, `t0`, `y0` (n,), `ts` (T,) with ts[0] >= t0, `rtol`,
+    `atol` (scalars or (n,)), `dt0` first trial step, `dt_max`, `max_steps` (attempts),
+    `project(y) -> y`, `loop` ("while" or "scan"), `jac(t, y) -> (n, n)` (default jacfwd).
+    **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps).
+    """
+    ts = jnp.asarray(ts, dtype=jnp.float64)
+    n = y0.shape[0]
+    eye = jnp.eye(n, dtype=y0.dtype)
+    if jac is None:
+        jac = lambda t, y: jax.jacfwd(fun, argnums=1)(t, y)  # noqa: E731
+    proj = (lambda y: y) if project is None else project
+
+    def derivs(t, y):
+        f0, ft = jax.jvp(lambda tt: fun(tt, y), (t,), (jnp.ones_like(t),))
+        return f0, ft, jac(t, y)
+
+    def attempt(t, y, h, f0, ft, jm):
+        lu = jsl.lu_factor(eye - GAMMA * h * jm)
+        k1 = jsl.lu_solve(lu, h * f0 + GAMMA * h**2 * ft)
+        k2 = jsl.lu_solve(lu, h * fun(t + h, y + k1) - 2 * k1 - GAMMA * h**2 * ft)
+        ynew = y + 1.5 * k1 + 0.5 * k2
+        scale = atol + rtol * jnp.maximum(jnp.abs(y), jnp.abs(ynew))
+        # Shampine's filter: W^{-1} e damps the estimate on the stiff components (whose
+        # unfiltered ROS2 estimate does not vanish as h lambda -> -inf)
+        e = jsl.lu_solve(lu, 0.5 * (k1 + k2))
+        err = jnp.sqrt(jnp.mean((e / scale) ** 2))
+        err = jnp.where(jnp.isfinite(err), err, jnp.inf)
+        return ynew, err
+
+    nsave = ts.shape[0]
+    ys0 = jnp.zeros((nsave, n), y0.dtype)
+    # save points equal to t0 are recorded immediately
+    f0, ft, jm = derivs(jnp.asarray(t0, jnp.float64), y0)
+    init = dict(t=jnp.asarray(t0, jnp.float64), y=y0, h=jnp.asarray(dt0, jnp.float64),
+                i=jnp.asarray(0), ys=ys0, f0=f0, ft=ft, jm=jm, acc=jnp.asarray(0),
+                rej=jnp.asarray(0), hmin=jnp.asarray(jnp.inf), hmax=jnp.asarray(0.0),
+                k=jnp.asarray(0))
+
+    def record(c):
+        def body(c):
+            hit = c["t"] >= ts[c["i"]] - 1e-15 * jnp.abs(ts[-1])
+            ys = jnp.where(hit, c["ys"].at[c["i"]].set(c["y"]), c["ys"])
+            return dict(c, ys=ys, i=c["i"] + hit.astype(int))
+
+        def cond(c):
+            return (c["i"] < nsave) & (c["t"] >= ts[jnp.minimum(c["i"], nsave - 1)]
+                                       - 1e-15 * jnp.abs(ts[-1]))
+
+        return jax.lax.while_loop(cond, body, c)
+
+    init = record(init)
+
+    def done(c):
+        return c["i"] >= nsave
+
+    def step(c):
+        target = ts[jnp.minimum(c["i"], nsave - 1)]
+        h = jnp.minimum(jnp.minimum(c["h"], dt_max), target - c["t"])
+        ynew, err = attempt(c["t"], c["y"], h, c["f0"], c["ft"], c["jm"])
+        ok = jax.lax.stop_gradient(err) <= 1.0
+        # step sizes are not differentiated (gradients are those of the discrete scheme
+        # on its accepted step sequence)
+        errs = jax.lax.stop_gradient(err)
+        fac = jnp.clip(0.9 * jnp.where(errs > 0, errs, 1e-10) ** -0.5, 0.2, 2.0)
+        clipped = h < c["h"]
+        hnext = jnp.where(ok & clipped, jnp.maximum(c["h"], h * fac), h * fac)
+
+        def accept(c):
+            y = proj(ynew)
+            t = jnp.where(h == target - c["t"], target, c["t"] + h)
+            f0, ft, jm = derivs(t, y)
+            c = dict(c, t=t, y=y, f0=f0, ft=ft, jm=jm, acc=c["acc"] + 1,
+                     hmin=jnp.minimum(c["hmin"], h), hmax=jnp.maximum(c["hmax"], h))
+            return record(c)
+
+        def reject(c):
+            return dict(c, rej=c["rej"] + 1)
+
+        c = jax.lax.cond(ok, accept, reject, c)
+        return dict(c, h=hnext, k=c["k"] + 1)
+
+    if loop == "while":
+        out = jax.lax.while_loop(lambda c: (~done(c)) & (c["k"] < max_steps), step, init)
+    elif loop == "scan":
+        body = jax.checkpoint(lambda c: jax.lax.cond(done(c), lambda c: c, step, c))
+        out, _ = jax.lax.scan(lambda c, _: (body(c), None), init, None, length=max_steps)
+    else:
+        raise ValueError(f"loop = {loop!r} invalid; valid: 'while', 'scan'")
+    stats = dict(accepted=out["acc"], rejected=out["rej"], dt_min=out["hmin"],
+                 dt_max=out["hmax"], hit_max_steps=~done(out))
+    return out["ys"], stats
