@@ -103,3 +103,36 @@ def test_table1_mean_swimmer():
     for k, v in expected.items():
         assert abs(rep[k] / v - 1) < 0.03, (k, rep[k], v)
     assert 1.0 < rep["F_ratio_gh"] < 2.0 and 1.5 < rep["M_ratio_gh"] < 3.5
+
+
+@pytest.mark.slow
+def test_loads_gradient_vs_finite_difference():
+    """d(F_x, M_x) / d(body length, helix radius) of the free swimmer at fixed speed vs FD."""
+    import jax
+    import jax.numpy as jnp
+    from helpers import central_difference
+
+    def loads(length, radius):
+        body = CellBody(length=length, width=0.6e-6)
+        flag = Flagellum(length=0.8e-6, helix_radius=radius)
+        out = stokes.loads_at_speed(body, flag, Fluid(), 50e-6, n_body=80, n_rings=52, cache=False)
+        return jnp.stack([out["F_x"], out["M_x"]])
+
+    l0, r0 = 1.6e-6, 0.14e-6
+    gl, gr = jax.jacfwd(loads, argnums=(0, 1))(jnp.asarray(l0), jnp.asarray(r0))
+    fl = central_difference(lambda x: np.asarray(loads(x, r0)), l0)
+    fr = central_difference(lambda x: np.asarray(loads(l0, x)), r0)
+    print(f"d(F_x, M_x)/d(2a) AD {np.asarray(gl)} FD {fl}; d/dR AD {np.asarray(gr)} FD {fr}")
+    np.testing.assert_allclose(gl, fl, rtol=1e-4)
+    np.testing.assert_allclose(gr, fr, rtol=1e-4)
+
+
+@pytest.mark.slow
+def test_table1_swimmer_resolution():
+    """Loads at 70 um/s change < 1% from the default resolution to finer body / tube meshes."""
+    base = mean_swimmer_report(cache=False)
+    for kw in ({"n_body": 1600}, {"n_per_ring": 8}):
+        fine = mean_swimmer_report(cache=False, **kw)
+        rel = {k: fine[k] / base[k] - 1 for k in ("F_x_pN", "M_x_pNnm", "um_per_flagellar_turn")}
+        print(kw, {k: round(v, 4) for k, v in rel.items()})
+        assert all(abs(v) < 0.01 for v in rel.values())

@@ -338,6 +338,11 @@ def loads_at_speed(
     phases of the unit-omega speed, F_x and M_x, relative to their mean; 0 for one phase).
     """
     check_range("speed", speed, unit="m/s")
+    if kwargs.get("n_rings") is None and not is_concrete(flagellum):
+        raise ValueError(
+            "n_rings = None needs concrete flagellum parameters; pass n_rings (an int) to "
+            "differentiate with respect to the flagellum"
+        )
     if len(phases) < 1:
         raise ValueError("phases = () is invalid: give at least one phase")
     units = [
@@ -359,6 +364,8 @@ def loads_at_speed(
     unit = jax.tree_util.tree_map(lambda *xs: sum(xs) / len(xs), *units)
     omega = speed / (-unit["velocity"][0])
     out = _scale(unit, omega)
-    trip = np.array([[-u["velocity"][0], u["hook_force"][0], u["hook_torque"][0]] for u in units])
-    out["phase_spread"] = jnp.asarray((trip.max(0) - trip.min(0)) / np.abs(trip.mean(0)))
+    trip = jnp.stack(
+        [jnp.stack([-u["velocity"][0], u["hook_force"][0], u["hook_torque"][0]]) for u in units]
+    )
+    out["phase_spread"] = (trip.max(0) - trip.min(0)) / jnp.abs(trip.mean(0))
     return out
