@@ -163,15 +163,15 @@ def test_bad_input_other_entry_points():
 
 
 def test_scan_rk4_equals_diffrax_rk4():
-    """The lax.scan RK4 (default) and diffrax with the same RK4 tableau agree to 1e-13."""
+    """The lax.scan RK4 (default) and diffrax with the same RK4 tableau agree to 1e-13.
+
+    (end_angles shares the integrator `_integrate`; the benchmark also compares them.)
+    """
     kw = dict(force=(0.3, -0.2, 0.5), gamma=0.8, n_steps=64)
     a = hook.solve(0.4, 0.35, n_save=9, **kw)
     b = hook.solve(0.4, 0.35, n_save=9, solver="diffrax_rk4", **kw)
     for x, y in ((a.x, b.x), (a.frames, b.frames), (a.kappa, b.kappa)):
         np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=0, atol=1e-13)
-    ea = hook.end_angles(0.4, 0.35, **kw)
-    eb = hook.end_angles(0.4, 0.35, solver="diffrax_rk4", **kw)
-    np.testing.assert_allclose(np.asarray(ea), np.asarray(eb), rtol=0, atol=1e-13)
 
 
 def test_exact_bending_torque_large_deflection():
@@ -204,14 +204,14 @@ def test_exact_bending_torque_large_deflection():
 
 
 def test_linear_response_gradient():
-    """d(alpha_theta, alpha_phi, beta_phi)/dk_h (reverse and forward) vs central FD: rel 1e-6."""
+    """d(alpha_theta, alpha_phi, beta_phi)/dk_h (forward mode) vs central FD: rel 1e-6."""
     k0 = 0.6
     f = lambda k: jnp.stack(hook.linear_response(k, n_fit=11))
-    jr = jax.jacrev(f)(k0)
+    # forward mode (what a Newton iteration on k_h uses); reverse mode through the same
+    # integration is checked on end_angles in test_hook_validation.py
     jf = jax.jacfwd(f)(k0)
     fd = central_difference(lambda k: np.asarray(f(k)), k0)
-    np.testing.assert_allclose(np.asarray(jr), fd, rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(np.asarray(jf), np.asarray(jr), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(jf), fd, rtol=1e-6, atol=1e-9)
 
 
 def test_deflection_bad_input():

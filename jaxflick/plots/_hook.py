@@ -13,15 +13,13 @@ from matplotlib.figure import Figure
 from .. import hook
 
 
-def fig2_hook_shape(k_h=0.5, m=0.5, *, force=(0.0, 0.0, 0.0), motor_sign=1.0, n_save=129):
+def fig2_hook_shape(k_h=0.5, m=0.5, *, force=(0.0, 0.0, 0.0), motor_sign=1.0, n_save=65):
     """Fig 2: a hook deformed by M_M (along x) and M_app (along z), with d3(L_H), theta, phi.
 
     **Arguments:** `k_h` = EI/(|M_M| L_H), `m` = M_app/M_M, `force` F_0 L_H^2/EI (3,),
     `motor_sign`, `n_save` centreline points. **Returns:** a Figure (3-D axes).
     """
-    sol = hook.solve(
-        k_h, m, force=force, motor_sign=motor_sign, n_steps=4 * (n_save - 1), n_save=n_save
-    )
+    sol = hook.solve(k_h, m, force=force, motor_sign=motor_sign, n_save=n_save)
     x = np.asarray(sol.x)
     d3 = np.asarray(sol.d3[-1])
     theta, phi = (float(a) for a in hook.angles_from_direction(sol.d3[-1]))
