@@ -74,7 +74,7 @@ def _check(k_h, m_max, n_fit, fit, n_steps):
     check_n_steps(n_steps)
 
 
-def linear_response(k_h, m_max=0.5, *, n_fit: int = 21, fit: str = "anchored", n_steps: int = 512):
+def linear_response(k_h, m_max=0.5, n_fit: int = 21, *, fit: str = "anchored", n_steps: int = 512):
     """Coefficients (alpha_theta, alpha_phi, beta_phi) of Eqs 4-5, fitted the paper's way.
 
     Integrates Eq 3 (F_0 = 0, GJ = EI, motor_sign = +1) at `n_fit` equally spaced
@@ -92,7 +92,7 @@ def linear_response(k_h, m_max=0.5, *, n_fit: int = 21, fit: str = "anchored", n
     return _linear_jit(k_h, m_max, n_fit=n_fit, fit=fit, n_steps=n_steps, with_data=False)
 
 
-def linear_fit_data(k_h, m_max=0.5, *, n_fit: int = 21, fit: str = "anchored", n_steps: int = 512):
+def linear_fit_data(k_h, m_max=0.5, n_fit: int = 21, *, fit: str = "anchored", n_steps: int = 512):
     """`linear_response` plus the data it was fitted to and the fit errors (Fig 6).
 
     **Returns:** dict with `coefficients` (alpha_theta, alpha_phi, beta_phi), `m` (..., n_fit),
