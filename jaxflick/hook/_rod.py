@@ -14,9 +14,10 @@ M = kappa_1 d1 + kappa_2 d2 + Gamma kappa_3 d3 written in body components.
 
 Integration: the default "rk4" is the classical fixed-step RK4 written as a `lax.scan`
 (diffrax 0.7 has no classical RK4; the same tableau is available through diffrax as
-"diffrax_rk4", which gives the same numbers but costs ~15x more per step on this 15-variable
-system); "tsit5" is diffrax's adaptive Tsit5. All are differentiable (rk4 and diffrax_rk4 in
-forward and reverse mode, tsit5 in reverse mode).
+"diffrax_rk4", which gives the same numbers but costs several times more per step on this
+small system: 3-15x measured, see benchmarks/results_hook.md); "tsit5" is diffrax's adaptive
+Tsit5. All are differentiable (rk4 and diffrax_rk4 in forward and reverse mode, tsit5 in
+reverse mode).
 
 Conventions (documented choices):
 - The undeformed hook lies along +x. The initial frame is d1(0) = y, d2(0) = z, d3(0) = x
@@ -272,8 +273,8 @@ def solve(
       64 n_steps steps (tsit5). Static.
     - `solver`: "rk4" (default: classical fixed-step RK4, the paper's choice, as a lax.scan),
       "diffrax_rk4" (the same method through `diffrax.diffeqsolve`; identical results to
-      round-off, about 15x slower here because of diffrax's per-step overhead on this small
-      system) or "tsit5" (diffrax adaptive Tsit5 with `rtol`/`atol`; reverse-mode
+      round-off, several times slower here because of diffrax's per-step overhead on this
+      small system) or "tsit5" (diffrax adaptive Tsit5 with `rtol`/`atol`; reverse-mode
       differentiation only).
     - `n_save`: number of equally spaced output points (static). With "rk4" n_steps is
       rounded up to a multiple of n_save - 1 so that outputs are step points; with the
