@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import pathlib
 
+import equinox as eqx
 import jax
 import numpy as np
 
@@ -56,6 +57,17 @@ def compute(quick: bool) -> dict:
 
     traj_b, traj_c = pick(1.0), pick(0.36)
     n_b = n_c = n_rev
+    # The sense of the phi_M rotation (REFERENCES.md pitfall): the inconsistent, reversed sense
+    # for comparison with the paper's amplitude (full mode only).
+    reversed_max = float("nan")
+    if not quick:
+        from .. import swim
+
+        rev = eqx.tree_at(lambda m: m.hook_model, sw, swim.LinearHook(reverse_phi=True))
+        tr_rev = swim.simulate(
+            rev, 0.36, n_rev, samples_per_revolution=spr, throw=False, max_steps=int(100 * n_rev)
+        )
+        reversed_max = float(np.nanmax(np.asarray(tr_rev.theta)))
     below = (ks < k_star) & np.asarray(sweep["success"])
     return dict(
         swimmer=sw,
@@ -80,6 +92,7 @@ def compute(quick: bool) -> dict:
         if np.any(below)
         else float("nan"),
         n_revolutions_sweep=n_rev,
+        reversed_max=reversed_max,
         n_failed=int(np.sum(~np.asarray(sweep["success"]))),
         k_failed_max=float(np.max(ks[~np.asarray(sweep["success"])]))
         if np.any(~np.asarray(sweep["success"]))
@@ -132,9 +145,15 @@ def run(out: pathlib.Path, quick: bool) -> dict:
             "60 deg'. Beyond ~55 deg the linear hook fit itself is outside its validity.",
         },
         "theta_max_kh_0.36_deg": float(np.degrees(np.nanmax(np.asarray(d["traj_c"].theta)))),
+        "theta_max_kh_0.36_reversed_phi_sense_deg": {
+            "ours": float(np.degrees(d["reversed_max"])) if quick is False else None,
+            "paper": 60.0,
+            "note": "same run with the phi_M rotation of Eq 6 in the sense opposite to our "
+            "hook solution (LinearHook(reverse_phi=True)); NaN in quick mode",
+        },
         "sweep_runs_stopped": {
             "count": d["n_failed"],
-            "largest_k_h": d["k_failed_max"],
+            "largest_k_h": d["k_failed_max"] if np.isfinite(d["k_failed_max"]) else None,
             "note": "runs whose flagellum swung so far (theta -> 180 deg, far outside the "
             "linear hook's validity) that the step limit was reached; excluded from the max "
             "deflection and drawn as gaps in Fig 3d",
