@@ -138,6 +138,6 @@ def fig5_runs(runs, inv_kh, inv_kh_star, *, euler_inv_kh=None) -> Figure:
     ax.set_ylim(lo, max(float(y.max()) * 1.3, 2.5))
     ax.set_xlabel(r"$1/k_H = M_M L_H / EI$")
     ax.set_ylabel(r"$1/k_H^*$ (own body geometry)")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=7, loc="lower right")
     _synthetic_marks(fig, ax, bool(runs.synthetic), "Fig 5: dynamic vs static criterion")
     return fig

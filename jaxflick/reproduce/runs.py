@@ -182,6 +182,20 @@ def run(out: Path, quick: bool) -> dict:
         "rft_pre_flick_beyond_euler_ei_1e-26_count": crf["pre_beyond_euler_other"],
         "fits": {},
     }
+    # Son et al.'s reading: the EI at which the MEAN pre-flick 1D-model load sits on the Euler line
+    mean_point = fit.FitData(
+        torque=[float(np.mean(m_rf[pre]))],
+        force=[float(np.mean(f_rf[pre]))],
+        unstable=[1.0],
+        pre_flick=[True],
+    )
+    ei_mean = float(fit.threshold_stiffness(np.zeros(3), mean_point, criterion="euler")[0])
+    summary["son_mean_point_euler_EI_1d_loads"] = _cmp(
+        ei_mean,
+        EI_EULER_SON,
+        "EI putting the mean pre-flick 1D-model load on the Euler line (Son et al.: 1e-26)",
+        unit="N m^2",
+    )
     son = res["fits"]["euler_two_rft"]
     summary["son_static_fit_EI_u_1d_loads"] = _cmp(
         son.get("EI_u"),
