@@ -105,6 +105,24 @@ def main(argv=None):
     jax.block_until_ready(hook.end_angles(Ks * (1 + 1e-9), Ms, solver="diffrax_rk4"))
     t_dfx = (time.perf_counter() - t0) * K.size / Ks.size
 
+    # A grid without the m = 0 column (no entry needs phi's limit, so no sensitivity pass),
+    # and phi_limit=False on the full grid: the same arithmetic as the baselines.
+    Kp, Mp = K[:, 1:], M[:, 1:]
+    jax.block_until_ready(hook.end_angles(Kp, Mp))
+    runs_p = []
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(hook.end_angles(Kp * (1 + 1e-9 * (i + 1)), Mp))
+        runs_p.append(time.perf_counter() - t0)
+    run_p = float(np.median(runs_p)) * K.size / Kp.size
+    jax.block_until_ready(hook.end_angles(K, M, phi_limit=False))
+    runs_nl = []
+    for i in range(repeats):
+        t0 = time.perf_counter()
+        jax.block_until_ready(hook.end_angles(K * (1 + 1e-9 * (i + 1)), M, phi_limit=False))
+        runs_nl.append(time.perf_counter() - t0)
+    run_nl = float(np.median(runs_nl))
+
     step = 16 if args.quick else 8
     ks, ms = K[::step, ::step].ravel(), M[::step, ::step].ravel()
     t0 = time.perf_counter()
@@ -126,6 +144,8 @@ def main(argv=None):
     rows = [
         ("jaxflick end_angles, vmapped (run)", run, f"{err_jax:.1e} (theta)"),
         ("jaxflick end_angles (compile, once)", compile_t, ""),
+        ("jaxflick end_angles, phi_limit=False (no m-sensitivity; run)", run_nl, ""),
+        ("jaxflick end_angles on the grid without m = 0 (run, scaled to 4096)", run_p, ""),
         (
             f"jaxflick end_angles, solver='diffrax_rk4' (extrapolated from {Ks.size} points)",
             t_dfx,
@@ -154,13 +174,16 @@ def main(argv=None):
     lines += [f"| {a} | {b:.3f} | {c} |" for a, b, c in rows]
     lines += [
         "",
-        f"Ratio SciPy loop / jaxflick run: **{t_scipy / run:.1f}x**; "
-        f"NumPy vectorized RK4 / jaxflick run: **{t_np / run:.2f}x**.",
+        f"Ratio SciPy loop / jaxflick run: **{t_scipy / run:.1f}x** on the full grid, "
+        f"**{t_scipy / run_p:.1f}x** without the m = 0 column; "
+        f"NumPy vectorized RK4 / jaxflick run: **{t_np / run:.2f}x** "
+        f"(**{t_np / run_nl:.2f}x** against phi_limit=False, the same arithmetic).",
         "",
-        "jaxflick integrates the m-sensitivity as well (phi at theta = 0), about twice the "
-        "arithmetic of the baselines. The SciPy time is a per-point time measured on a "
-        f"subsample (every {step}th point in each direction) times 4096. Timings on a "
-        "shared 2-core machine are noisy (other processes were running).",
+        "On the full grid (it includes m = 0, where phi needs its m -> 0+ limit) jaxflick also "
+        "runs the m-sensitivity integration; without such points, or with phi_limit=False, it "
+        "does the same arithmetic as the baselines. The SciPy time is a per-point time "
+        f"measured on a subsample (every {step}th point in each direction) times 4096. "
+        "Timings on a shared 2-core machine are noisy (other processes were running).",
     ]
     text = "\n".join(lines) + "\n"
     print(text)

@@ -239,3 +239,15 @@ def test_motor_sign_symmetry():
         t1, p1 = hook.end_angles(k, m, motor_sign=1.0)
         t2, p2 = hook.end_angles(k, m, motor_sign=-1.0)
         assert abs(float(t1 - t2)) < 1e-12 and abs(float(p1 + p2)) < 1e-12
+
+
+def test_phi_limit_false_matches_away_from_theta_zero():
+    """phi_limit=False gives the same angles where theta > 0 (1e-13) and phi = 0 at m = 0."""
+    k = jnp.array([0.4, 0.8, 1.6])
+    m = jnp.array([0.3, 0.1, 0.0])
+    a = hook.end_angles(k, m)
+    b = hook.end_angles(k, m, phi_limit=False)
+    np.testing.assert_allclose(np.asarray(a)[:, :2], np.asarray(b)[:, :2], rtol=0, atol=1e-13)
+    assert float(b[1][2]) == 0.0 and float(b[0][2]) == 0.0
+    with pytest.raises(ValueError, match="phi_limit"):
+        hook.end_angles(0.5, 0.1, phi_limit="yes")

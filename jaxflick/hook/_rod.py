@@ -354,13 +354,39 @@ def angles_from_direction(d, dd=None):
     return theta, phi
 
 
-@functools.partial(jax.jit, static_argnames=("n_steps", "solver"))
-def _end_angles_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, rtol, atol):
-    def one(k_h, m, force, gamma, motor_sign):
-        d3, dd3 = _end_tangents(k_h, m, force, gamma, motor_sign, n_steps, solver, rtol, atol)
-        return angles_from_direction(d3, dd3)
+@functools.partial(jax.jit, static_argnames=("n_steps", "solver", "phi_limit"))
+def _end_angles_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, rtol, atol, phi_limit):
+    def plain(k_h, m, force, gamma, motor_sign):
+        M0 = jnp.stack([motor_sign, jnp.zeros_like(m), m]) / k_h
+        D, _, _ = _integrate(
+            _rhs, _state_from_moment(M0, gamma), (force, gamma), solver, n_steps, rtol, atol
+        )
+        d3 = D[-1, 2]
+        return angles_from_direction(d3), d3[1] ** 2 + d3[2] ** 2 <= PHI_SINGULAR_TOL**2
 
-    return _vectorize(one, k_h, m, force, gamma, motor_sign)
+    def limit(k_h, m, force, gamma, motor_sign):
+        d3, dd3 = _end_tangents(k_h, m, force, gamma, motor_sign, n_steps, solver, rtol, atol)
+        return angles_from_direction(d3, dd3)[1]
+
+    batch = jnp.broadcast_shapes(
+        k_h.shape, m.shape, force.shape[:-1], gamma.shape, motor_sign.shape
+    )
+    k_h, m, gamma, motor_sign = (
+        jnp.broadcast_to(a, batch).reshape(-1) for a in (k_h, m, gamma, motor_sign)
+    )
+    force = jnp.broadcast_to(force, batch + (3,)).reshape(-1, 3)
+    args = (k_h, m, force, gamma, motor_sign)
+    (theta, phi), singular = jax.vmap(plain)(*args)
+    if phi_limit:
+        # The sensitivity integration (several times the cost) runs only when some entry
+        # has d3(L_H) on the x axis. (Under an outer jax.vmap the predicate is batched and
+        # both branches run.)
+        phi = jax.lax.cond(
+            jnp.any(singular),
+            lambda: jnp.where(singular, jax.vmap(limit)(*args), phi),
+            lambda: phi,
+        )
+    return theta.reshape(batch), phi.reshape(batch)
 
 
 def end_angles(
@@ -374,6 +400,7 @@ def end_angles(
     solver: str = "rk4",
     rtol=1e-10,
     atol=1e-12,
+    phi_limit: bool = True,
 ):
     """Polar angles (theta_M, phi_M) of the hook end tangent d3(L_H) (paper Fig 2, Eq 3).
 
@@ -383,14 +410,16 @@ def end_angles(
 
     phi is undefined where d3(L_H) lies on the x axis (theta = 0, e.g. m = 0 with a force
     along x). There phi is defined as its one-sided limit m -> 0+: the direction of the
-    perpendicular part of d d3(L_H)/dm, which the same integration carries as a forward
-    sensitivity (about twice the work of the plain solve). For gamma = 1, F = 0 this limit is
+    perpendicular part of d d3(L_H)/dm, from a second integration that carries the forward
+    sensitivity (several times the work of the plain solve; it runs only when some entry
+    of the batch needs it). For gamma = 1, F = 0 this limit is
     motor_sign/(2 k_h). theta has a kink at theta = 0 (theta(-m) = theta(m)); its gradient
-    is returned as 0 there. Gradients are finite everywhere.
+    is returned as 0 there. Gradients are finite everywhere. With `phi_limit=False` (static)
+    the sensitivity is never computed and phi is returned as 0 where it is undefined.
 
-    **Arguments:** as `solve` (no `n_save`). The default n_steps = 512 (RK4) gives end-tangent
-    errors of about 1e-8 at 1/k_h = 10, m = 0.5 and about 2e-11 at 1/k_h = 3 (measured
-    against `exact_end_direction`; the error falls as n_steps^-4).
+    **Arguments:** as `solve` (no `n_save`), plus `phi_limit`. The default n_steps = 512
+    (RK4) gives end-tangent errors of about 1e-8 at 1/k_h = 10, m = 0.5 and about 2e-11 at
+    1/k_h = 3 (measured against `exact_end_direction`; the error falls as n_steps^-4).
 
     **Returns:** `(theta, phi)` in radians, each of the broadcast batch shape.
     """
@@ -398,6 +427,17 @@ def end_angles(
     k_h, m, force, gamma, motor_sign, rtol, atol = _as_f64(
         k_h, m, force, gamma, motor_sign, rtol, atol
     )
+    if not isinstance(phi_limit, bool):
+        raise ValueError(f"phi_limit = {phi_limit!r} is invalid: it must be True or False")
     return _end_angles_jit(
-        k_h, m, force, gamma, motor_sign, n_steps=n_steps, solver=solver, rtol=rtol, atol=atol
+        k_h,
+        m,
+        force,
+        gamma,
+        motor_sign,
+        n_steps=n_steps,
+        solver=solver,
+        rtol=rtol,
+        atol=atol,
+        phi_limit=phi_limit,
     )
