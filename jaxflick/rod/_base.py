@@ -67,8 +67,14 @@ class PrecessingRotation(AbstractBaseMotion):
 
     def __check_init__(self):
         check_finite("PrecessingRotation.omega", self.omega)
-        check_range("PrecessingRotation.cone_angle", self.cone_angle, low=0.0, high=np.pi,
-                    low_inclusive=True, unit="rad")
+        check_range(
+            "PrecessingRotation.cone_angle",
+            self.cone_angle,
+            low=0.0,
+            high=np.pi,
+            low_inclusive=True,
+            unit="rad",
+        )
         check_finite("PrecessingRotation.precession_rate", self.precession_rate)
         check_shape("PrecessingRotation.velocity", self.velocity, (3,))
 
@@ -102,8 +108,10 @@ class BaseMotion(AbstractBaseMotion):
         rotations = np.asarray(rotations, dtype=float)
         check_finite("times", times)
         if times.ndim != 1 or times.size < 2 or np.any(np.diff(times) <= 0):
-            raise ValueError(f"times must be a strictly increasing 1-D array of >= 2 samples; "
-                             f"got shape {times.shape}")
+            raise ValueError(
+                f"times must be a strictly increasing 1-D array of >= 2 samples; "
+                f"got shape {times.shape}"
+            )
         check_shape("positions", positions, (times.size, 3))
         check_finite("positions", positions)
         check_finite("rotations", rotations)
@@ -147,8 +155,10 @@ class BaseMotion(AbstractBaseMotion):
             ts = self.times
             i = jnp.clip(jnp.searchsorted(ts, t, side="right") - 1, 0, ts.size - 2)
             u = (t - ts[i]) / (ts[i + 1] - ts[i])
-            q = qnormalize((1 - u) * self.quaternions[i]
-                           + u * qalign(self.quaternions[i], self.quaternions[i + 1]))
+            q = qnormalize(
+                (1 - u) * self.quaternions[i]
+                + u * qalign(self.quaternions[i], self.quaternions[i + 1])
+            )
         return x, q
 
 
@@ -158,12 +168,9 @@ def _quat_from_matrix(r):
     cands = jnp.array([tr, r[0, 0], r[1, 1], r[2, 2]])
     k = jnp.argmax(cands)
     qw = jnp.array([1 + tr, r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    qx = jnp.array([r[2, 1] - r[1, 2], 1 + 2 * r[0, 0] - tr, r[0, 1] + r[1, 0],
-                    r[0, 2] + r[2, 0]])
-    qy = jnp.array([r[0, 2] - r[2, 0], r[0, 1] + r[1, 0], 1 + 2 * r[1, 1] - tr,
-                    r[1, 2] + r[2, 1]])
-    qz = jnp.array([r[1, 0] - r[0, 1], r[0, 2] + r[2, 0], r[1, 2] + r[2, 1],
-                    1 + 2 * r[2, 2] - tr])
+    qx = jnp.array([r[2, 1] - r[1, 2], 1 + 2 * r[0, 0] - tr, r[0, 1] + r[1, 0], r[0, 2] + r[2, 0]])
+    qy = jnp.array([r[0, 2] - r[2, 0], r[0, 1] + r[1, 0], 1 + 2 * r[1, 1] - tr, r[1, 2] + r[2, 1]])
+    qz = jnp.array([r[1, 0] - r[0, 1], r[0, 2] + r[2, 0], r[1, 2] + r[2, 1], 1 + 2 * r[2, 2] - tr])
     q = jnp.stack([qw, qx, qy, qz])[k]
     return qnormalize(q)
 

@@ -114,8 +114,9 @@ class SegmentCoupling(AbstractCoupling):
         check_range("SegmentCoupling.length", self.length, low=0.0, unit="m")
         check_range("SegmentCoupling.eps", self.eps, low=0.0, unit="m")
         if self.n_around < 3 or self.n_rings < 1:
-            raise ValueError(f"n_around = {self.n_around} (>= 3) and n_rings = {self.n_rings} "
-                             f"(>= 1) required")
+            raise ValueError(
+                f"n_around = {self.n_around} (>= 3) and n_rings = {self.n_rings} (>= 1) required"
+            )
 
     @staticmethod
     def default_eps(radius, length, n_around, n_rings):
@@ -131,9 +132,11 @@ class SegmentCoupling(AbstractCoupling):
         ph = phi[None, :] + (jnp.arange(self.n_rings)[:, None] % 2) * jnp.pi / self.n_around
         c, sn = jnp.cos(ph).reshape(-1), jnp.sin(ph).reshape(-1)
         ss = jnp.repeat(s, self.n_around)
-        off = (self.radius * (c[None, :, None] * d[:, None, :, 0]
-                              + sn[None, :, None] * d[:, None, :, 1])
-               + ss[None, :, None] * d[:, None, :, 2])
+        off = (
+            self.radius
+            * (c[None, :, None] * d[:, None, :, 0] + sn[None, :, None] * d[:, None, :, 1])
+            + ss[None, :, None] * d[:, None, :, 2]
+        )
         return x[:, None, :] + off, off
 
     def mobility(self, x, q):

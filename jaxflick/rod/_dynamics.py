@@ -152,8 +152,8 @@ def simulate(
     ts,
     *,
     state0: RodState | None = None,
-    rtol: float = 1e-5,
-    atol: float = 1e-7,
+    rtol: float = 1e-3,
+    atol: float = 1e-3,
     dt0: float = 1e-5,
     dt_max: float = 1e-3,
     solver: str = "ros2",
@@ -166,12 +166,15 @@ def simulate(
 
     **Arguments:** `rod`, `coupling` (a or b), `base` (prescribed base motion or None for a
     free rod), `ts` (T,) save times (s), `state0` (default: `initial_state(rod, base,
-    ts[0])`), `rtol`/`atol` (PID controller; atol in micrometres for positions), `dt0`
+    ts[0])`), `rtol`/`atol` (step control on the base-frame state; atol in micrometres for
+    positions and absolute for quaternion components; the defaults give ~1/90 revolution
+    steps and ~1% error on the endpoint displacement, 1e-4 gives ~0.2%), `dt0`
     first step (s), `dt_max` largest step (s), `solver` ("ros2": linearly implicit Rosenbrock
     with JAX Jacobian, `_stepper.ros2_solve`; "kvaerno5"/"kvaerno3": diffrax ESDIRK with
     Newton, slower), `max_steps`, `loop` (ros2: "while", or "scan" for reverse-mode
     gradients), `jacobian` (ros2: "frozen" = mobility frozen in the Jacobian, a W-method
-    Jacobian, ROS2 keeps order 2 for any Jacobian; "exact" = full jacfwd), `adjoint` (diffrax solvers only;
+    Jacobian, ROS2 keeps order 2 for any Jacobian; "exact" = full jacfwd),
+    `adjoint` (diffrax solvers only;
     default RecursiveCheckpointAdjoint).
     **Returns:** `RodSolution` at `ts`.
     """
@@ -183,16 +186,45 @@ def simulate(
         check_range(name, v, low=0.0)
     ts_np = np.asarray(ts, dtype=float)
     if ts_np.ndim != 1 or ts_np.size < 2 or np.any(np.diff(ts_np) <= 0):
-        raise ValueError(f"ts must be a strictly increasing 1-D array of >= 2 times; got "
-                         f"shape {ts_np.shape}")
+        raise ValueError(
+            f"ts must be a strictly increasing 1-D array of >= 2 times; got shape {ts_np.shape}"
+        )
     f = jnp.asarray
-    return _simulate(rod, coupling, base, f(ts, dtype=jnp.float64), state0, f(rtol), f(atol),
-                     f(dt0), f(dt_max), solver, int(max_steps), loop, jacobian, adjoint)
+    return _simulate(
+        rod,
+        coupling,
+        base,
+        f(ts, dtype=jnp.float64),
+        state0,
+        f(rtol),
+        f(atol),
+        f(dt0),
+        f(dt_max),
+        solver,
+        int(max_steps),
+        loop,
+        jacobian,
+        adjoint,
+    )
 
 
 @eqx.filter_jit
-def _simulate(rod, coupling, base, ts, state0, rtol, atol, dt0, dt_max, solver, max_steps,
-              loop, jacobian, adjoint):
+def _simulate(
+    rod,
+    coupling,
+    base,
+    ts,
+    state0,
+    rtol,
+    atol,
+    dt0,
+    dt_max,
+    solver,
+    max_steps,
+    loop,
+    jacobian,
+    adjoint,
+):
     s0 = initial_state(rod, base, ts[0]) if state0 is None else state0
     s0 = RodState(*_to_body(base, ts[0], s0.x, s0.q))
     if solver == "ros2":
@@ -204,57 +236,79 @@ def _simulate(rod, coupling, base, ts, state0, rtol, atol, dt0, dt_max, solver, 
             return jnp.concatenate([dx.reshape(-1), dq.reshape(-1)])
 
         def project(v):
-            return jnp.concatenate([v[: 3 * n1], qnormalize(v[3 * n1 :].reshape(n1, 4))
-                                    .reshape(-1)])
+            return jnp.concatenate(
+                [v[: 3 * n1], qnormalize(v[3 * n1 :].reshape(n1, 4)).reshape(-1)]
+            )
 
         def jac_frozen(t, v):
             # W-method Jacobian: mobility frozen at v (the stiff part is M d(loads)/dy)
-            x, q = _to_lab(base, t, v[: 3 * n1].reshape(n1, 3) * UM,
-                           qnormalize(v[3 * n1 :].reshape(n1, 4)))
+            x, q = _to_lab(
+                base, t, v[: 3 * n1].reshape(n1, 3) * UM, qnormalize(v[3 * n1 :].reshape(n1, 4))
+            )
             if base is not None:
                 x, q, _ = _apply_base(rod, base, t, x, q)
             mob = coupling.mobility(x, q)
 
             def f(vv):
-                dx, dq = _rhs(t, (vv[: 3 * n1].reshape(n1, 3), vv[3 * n1 :].reshape(n1, 4)),
-                              args, mob)
+                dx, dq = _rhs(
+                    t, (vv[: 3 * n1].reshape(n1, 3), vv[3 * n1 :].reshape(n1, 4)), args, mob
+                )
                 return jnp.concatenate([dx.reshape(-1), dq.reshape(-1)])
 
             return jax.jacfwd(f)(v)
 
         v0 = jnp.concatenate([(s0.x / UM).reshape(-1), s0.q.reshape(-1)])
-        ys, st = ros2_solve(fun, ts[0], v0, ts, rtol=rtol, atol=atol, dt0=dt0, dt_max=dt_max,
-                            max_steps=max_steps, project=project, loop=loop,
-                            jac=None if jacobian == "exact" else jac_frozen)
+        ys, st = ros2_solve(
+            fun,
+            ts[0],
+            v0,
+            ts,
+            rtol=rtol,
+            atol=atol,
+            dt0=dt0,
+            dt_max=dt_max,
+            max_steps=max_steps,
+            project=project,
+            loop=loop,
+            jac=None if jacobian == "exact" else jac_frozen,
+        )
         ys = eqx.error_if(ys, st["hit_max_steps"], "rod.simulate: max_steps reached")
         xs, qs = jax.vmap(lambda t, a, b: _to_lab(base, t, a * UM, qnormalize(b)))(
-            ts, ys[:, : 3 * n1].reshape(-1, n1, 3), ys[:, 3 * n1 :].reshape(-1, n1, 4))
+            ts, ys[:, : 3 * n1].reshape(-1, n1, 3), ys[:, 3 * n1 :].reshape(-1, n1, 4)
+        )
         return RodSolution(ts, xs, qs, st["accepted"], st["rejected"])
     y0 = (s0.x / UM, s0.q)
     slv = {"kvaerno5": dfx.Kvaerno5, "kvaerno3": dfx.Kvaerno3}[solver]()
     sol = dfx.diffeqsolve(
-        dfx.ODETerm(_rhs), slv, ts[0], ts[-1], dt0, y0, args=(rod, coupling, base),
+        dfx.ODETerm(_rhs),
+        slv,
+        ts[0],
+        ts[-1],
+        dt0,
+        y0,
+        args=(rod, coupling, base),
         saveat=dfx.SaveAt(ts=ts),
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
         max_steps=max_steps,
         adjoint=dfx.RecursiveCheckpointAdjoint() if adjoint is None else adjoint,
     )
     xs, qs = jax.vmap(lambda t, a, b: _to_lab(base, t, a * UM, qnormalize(b)))(ts, *sol.ys)
-    return RodSolution(ts, xs, qs, sol.stats["num_accepted_steps"],
-                       sol.stats["num_rejected_steps"])
+    return RodSolution(ts, xs, qs, sol.stats["num_accepted_steps"], sol.stats["num_rejected_steps"])
 
 
 @eqx.filter_jit
-def simulate_euler(rod, coupling, base, t0, dt, n_steps: int, n_save: int = 2,
-                   state0: RodState | None = None) -> RodSolution:
+def simulate_euler(
+    rod, coupling, base, t0, dt, n_steps: int, n_save: int = 2, state0: RodState | None = None
+) -> RodSolution:
     """Explicit forward Euler with fixed step `dt` (s), `n_steps` steps, quaternions
     renormalized every step; saves `n_save` evenly spaced states (including t0 and the end).
 
     **Returns:** `RodSolution` (`num_steps` = n_steps).
     """
     if n_save < 2 or n_steps % (n_save - 1):
-        raise ValueError(f"n_save = {n_save} must be >= 2 and n_steps = {n_steps} divisible "
-                         f"by n_save - 1")
+        raise ValueError(
+            f"n_save = {n_save} must be >= 2 and n_steps = {n_steps} divisible by n_save - 1"
+        )
     t0 = jnp.asarray(t0, dtype=jnp.float64)
     s0 = initial_state(rod, base, t0) if state0 is None else state0
     s0 = RodState(*_to_body(base, t0, s0.x, s0.q))
@@ -310,6 +364,7 @@ def rigid_resistance(coupling: AbstractCoupling, x, q, origin):
 
     rx = jax.vmap(cm)(r)
     eye = jnp.broadcast_to(jnp.eye(3), (n, 3, 3))
-    kv = jnp.concatenate([jnp.concatenate([eye, -rx], 2),
-                          jnp.concatenate([jnp.zeros((n, 3, 3)), eye], 2)], 1).reshape(6 * n, 6)
+    kv = jnp.concatenate(
+        [jnp.concatenate([eye, -rx], 2), jnp.concatenate([jnp.zeros((n, 3, 3)), eye], 2)], 1
+    ).reshape(6 * n, 6)
     return kv.T @ jnp.linalg.solve(mob, kv)

@@ -50,9 +50,7 @@ def _strains(x, q, ds):
     dx = (x[1:] - x[:-1]) / ds
     sigma = jnp.einsum("nji,nj->ni", dh, dx)
     dd = (dn[1:] - dn[:-1]) / ds  # (N, 3, 3): columns (d^j_{k+1} - d^j_k)/ds
-    kappa = jnp.stack(
-        [jnp.einsum("nc,nc->n", dd[:, :, j], dh[:, :, l]) for j, l in _CYC], axis=-1
-    )
+    kappa = jnp.stack([jnp.einsum("nc,nc->n", dd[:, :, j], dh[:, :, l]) for j, l in _CYC], axis=-1)
     return sigma, kappa, dh
 
 
@@ -92,8 +90,11 @@ class Rod(eqx.Module):
         b = jnp.stack([self.GA, self.GA, self.EA])
         a = jnp.stack([self.EI, self.EI, self.GJ])
         ds_ = self.ds
-        return 0.5 * ds_ * (jnp.sum(b * (sigma - self.sigma0) ** 2)
-                            + jnp.sum(a * (kappa - self.omega0) ** 2))
+        return (
+            0.5
+            * ds_
+            * (jnp.sum(b * (sigma - self.sigma0) ** 2) + jnp.sum(a * (kappa - self.omega0) ** 2))
+        )
 
     def resultants(self, x, q):
         """Force F and moment M at the half points, (N, 3) each, in the lab frame (Eqs 11-12)."""
@@ -156,8 +157,18 @@ def rod_from_shape(points, tangents, *, EI, GJ, EA, GA, radius, length=None, fra
         length = jnp.sum(jnp.linalg.norm(x[1:] - x[:-1], axis=1))
     ds = jnp.asarray(length) / (n1 - 1)
     sigma0, omega0, _ = _strains(x, q, ds)
-    return Rod(EI=EI, GJ=GJ, EA=EA, GA=GA, radius=radius, ds=ds, x_ref=x, q_ref=q,
-               sigma0=sigma0, omega0=omega0)
+    return Rod(
+        EI=EI,
+        GJ=GJ,
+        EA=EA,
+        GA=GA,
+        radius=radius,
+        ds=ds,
+        x_ref=x,
+        q_ref=q,
+        sigma0=sigma0,
+        omega0=omega0,
+    )
 
 
 def higdon_centreline(flagellum, n: int, *, handed: str = "left", n_fine: int = 4000):
@@ -180,7 +191,7 @@ def higdon_centreline(flagellum, n: int, *, handed: str = "left", n_fine: int = 
     rr = flagellum.helix_radius
 
     def curve(a):
-        env = 1 - jnp.exp(-(ke * a) ** 2)
+        env = 1 - jnp.exp(-((ke * a) ** 2))
         return jnp.stack([a, rr * env * jnp.cos(k * a), -h * rr * env * jnp.sin(k * a)], -1)
 
     a = jnp.linspace(0.0, flagellum.length, n_fine)
@@ -211,9 +222,16 @@ def helix_rod(flagellum, n_segments: int, *, handed: str = "left"):
         pts, tan = out[0], out[1]
     except (ImportError, AttributeError):
         pts, tan, _ = higdon_centreline(flagellum, int(n_segments) + 1, handed=handed)
-    return rod_from_shape(pts, tan, EI=flagellum.EI, GJ=flagellum.GJ, EA=flagellum.EA,
-                          GA=flagellum.GA, radius=flagellum.filament_radius,
-                          length=flagellum.length)
+    return rod_from_shape(
+        pts,
+        tan,
+        EI=flagellum.EI,
+        GJ=flagellum.GJ,
+        EA=flagellum.EA,
+        GA=flagellum.GA,
+        radius=flagellum.filament_radius,
+        length=flagellum.length,
+    )
 
 
 def straight_rod(length, n_segments: int, *, EI, GJ, EA, GA, radius, direction=(1.0, 0, 0)):

@@ -29,8 +29,21 @@ import jax.scipy.linalg as jsl
 GAMMA = 1.0 + 1.0 / jnp.sqrt(2.0)
 
 
-def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10_000,
-               project=None, loop="while", jac=None):
+def ros2_solve(
+    fun,
+    t0,
+    y0,
+    ts,
+    *,
+    rtol,
+    atol,
+    dt0,
+    dt_max=jnp.inf,
+    max_steps=10_000,
+    project=None,
+    loop="while",
+    jac=None,
+):
     """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
 
     **Arguments:** `fun(t, y) -> (n,)`, `t0`, `y0` (n,), `ts` (T,) with ts[0] >= t0, `rtol`,
@@ -66,10 +79,21 @@ def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10
     ys0 = jnp.zeros((nsave, n), y0.dtype)
     # save points equal to t0 are recorded immediately
     f0, ft, jm = derivs(jnp.asarray(t0, jnp.float64), y0)
-    init = dict(t=jnp.asarray(t0, jnp.float64), y=y0, h=jnp.asarray(dt0, jnp.float64),
-                i=jnp.asarray(0), ys=ys0, f0=f0, ft=ft, jm=jm, acc=jnp.asarray(0),
-                rej=jnp.asarray(0), hmin=jnp.asarray(jnp.inf), hmax=jnp.asarray(0.0),
-                k=jnp.asarray(0))
+    init = dict(
+        t=jnp.asarray(t0, jnp.float64),
+        y=y0,
+        h=jnp.asarray(dt0, jnp.float64),
+        i=jnp.asarray(0),
+        ys=ys0,
+        f0=f0,
+        ft=ft,
+        jm=jm,
+        acc=jnp.asarray(0),
+        rej=jnp.asarray(0),
+        hmin=jnp.asarray(jnp.inf),
+        hmax=jnp.asarray(0.0),
+        k=jnp.asarray(0),
+    )
 
     def record(c):
         def body(c):
@@ -78,8 +102,9 @@ def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10
             return dict(c, ys=ys, i=c["i"] + hit.astype(int))
 
         def cond(c):
-            return (c["i"] < nsave) & (c["t"] >= ts[jnp.minimum(c["i"], nsave - 1)]
-                                       - 1e-15 * jnp.abs(ts[-1]))
+            return (c["i"] < nsave) & (
+                c["t"] >= ts[jnp.minimum(c["i"], nsave - 1)] - 1e-15 * jnp.abs(ts[-1])
+            )
 
         return jax.lax.while_loop(cond, body, c)
 
@@ -104,8 +129,17 @@ def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10
             y = proj(ynew)
             t = jnp.where(h == target - c["t"], target, c["t"] + h)
             f0, ft, jm = derivs(t, y)
-            c = dict(c, t=t, y=y, f0=f0, ft=ft, jm=jm, acc=c["acc"] + 1,
-                     hmin=jnp.minimum(c["hmin"], h), hmax=jnp.maximum(c["hmax"], h))
+            c = dict(
+                c,
+                t=t,
+                y=y,
+                f0=f0,
+                ft=ft,
+                jm=jm,
+                acc=c["acc"] + 1,
+                hmin=jnp.minimum(c["hmin"], h),
+                hmax=jnp.maximum(c["hmax"], h),
+            )
             return record(c)
 
         def reject(c):
@@ -121,6 +155,11 @@ def ros2_solve(fun, t0, y0, ts, *, rtol, atol, dt0, dt_max=jnp.inf, max_steps=10
         out, _ = jax.lax.scan(lambda c, _: (body(c), None), init, None, length=max_steps)
     else:
         raise ValueError(f"loop = {loop!r} invalid; valid: 'while', 'scan'")
-    stats = dict(accepted=out["acc"], rejected=out["rej"], dt_min=out["hmin"],
-                 dt_max=out["hmax"], hit_max_steps=~done(out))
+    stats = dict(
+        accepted=out["acc"],
+        rejected=out["rej"],
+        dt_min=out["hmin"],
+        dt_max=out["hmax"],
+        hit_max_steps=~done(out),
+    )
     return out["ys"], stats
