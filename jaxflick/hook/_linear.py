@@ -22,20 +22,28 @@ import jax.numpy as jnp
 
 from .._validate import check_range
 from ._checks import check_k_h, check_n_steps
-from ._rod import _end_tangents, angles_from_direction
+from ._rod import _end_tangents, _integrate, _rhs, _state_from_moment, angles_from_direction
 
 FITS = ("anchored", "free")
 
 
 def _ode_angles(k_h, ms, n_steps):
+    """ODE angles at ms (ms[0] = 0, where phi is its m -> 0+ limit; others m > 0)."""
     zero3 = jnp.zeros(3)
     one = jnp.asarray(1.0)
 
-    def at(m):
-        d3, dd3 = _end_tangents(k_h, m, zero3, one, one, n_steps, "rk4", 1e-10, 1e-12)
-        return angles_from_direction(d3, dd3)
+    def plain(m):
+        M0 = jnp.stack([one, jnp.zeros_like(m), m]) / k_h
+        D, _, _ = _integrate(
+            _rhs, _state_from_moment(M0, one), (zero3, one), "rk4", n_steps, 1e-10, 1e-12
+        )
+        return angles_from_direction(D[-1, 2])
 
-    return jax.vmap(at)(ms)
+    # Only the m = 0 point needs the (costlier) sensitivity integration for phi's limit.
+    d3, dd3 = _end_tangents(k_h, ms[0], zero3, one, one, n_steps, "rk4", 1e-10, 1e-12)
+    t0, p0 = angles_from_direction(d3, dd3)
+    t, p = jax.vmap(plain)(ms[1:])
+    return jnp.concatenate([t0[None], t]), jnp.concatenate([p0[None], p])
 
 
 def _fit_one(k_h, m_max, n_fit, fit, n_steps):
