@@ -215,12 +215,13 @@ def test_kh_star_vs_flagellum_discretization_and_regularization():
     Rc = stokes.body_resistance(body, fluid, gap=0.0)
     tip = jnp.zeros(3)
     rows = []
-    for npr, er in ((4, 0.35), (5, 0.35), (6, 0.35), (7, 0.35), (7, 0.25), (7, 0.5)):
+    # mesh.helix_tube needs n_per_ring >= 7 (point spacing <= filament radius)
+    for npr, er in ((7, 0.35), (8, 0.35), (7, 0.25), (7, 0.5)):
         Rf = stokes.flagellum_resistance(flag, fluid, n_per_ring=npr, eps_ratio=er)
         sw = swim.Swimmer(Rc, Rf, tip, hook_model=swim.LinearHook("ours"))
         rows.append((npr, er, float(st.critical_kh(sw).k_h)))
         print(f"n_per_ring = {npr}, eps_ratio = {er}: k_H* = {rows[-1][2]:.5f}")
-    k_npr = [r[2] for r in rows[:4]]
+    k_npr = [r[2] for r in rows[:2]]
     assert abs(k_npr[-1] - k_npr[-2]) < 0.02 * k_npr[-1]
-    k_eps = [rows[4][2], rows[3][2], rows[5][2]]
+    k_eps = [rows[2][2], rows[0][2], rows[3][2]]
     assert (np.diff(k_eps) > 0).all() or (np.diff(k_eps) < 0).all()
