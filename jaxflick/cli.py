@@ -13,6 +13,7 @@ _COMMANDS = (
     "jaxflick.commands.synth",
     "jaxflick.commands.fit",
     "jaxflick.commands.stability",
+    "jaxflick.commands.flex",
 )
 
 

@@ -11,3 +11,4 @@ from ._hydro import fig1_mean as fig1_mean  # noqa: E402
 from ._runs import fig1_runs as fig1_runs  # noqa: E402
 from ._runs import fig5_runs as fig5_runs  # noqa: E402
 from ._stability import fig3 as fig3  # noqa: E402
+from ._rod import fig4 as fig4  # noqa: E402

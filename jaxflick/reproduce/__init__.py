@@ -23,6 +23,7 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("hook", "jaxflick.reproduce.hook"),
     ("hydrodynamics", "jaxflick.reproduce.hydrodynamics"),
     ("stability", "jaxflick.reproduce.stability"),
+    ("flexible", "jaxflick.reproduce.flexible"),
     ("runs", "jaxflick.reproduce.runs"),
 )
 

@@ -1,0 +1,193 @@
+"""Stage "flexible": paper §III.B, Fig 4 and Movies S1-S5 (flexible vs rigid flagellum).
+
+For each k_H the rigid swimmer (`jaxflick.swim.simulate`, hook `LinearHook`, the stability
+stage's swimmer) runs through its transient; the flagellum's lab pose (attachment point
+`position`, orientation body_q * q) over the following window drives the base of the
+flexible rod (`jaxflick.rod`, centreline coupling (b)), started in the rigid configuration.
+The window is half a precession period (estimated from the azimuth of the flagellum axis about
+the body axis over the last revolutions); for orbits (k_H > k_H*, period ~ one revolution) the
+matching time is the half period of the slowest precessing case. Fig 4: |r - r0| at s = L at
+the end of the window. If `jaxflick.swim` cannot be used, the ANALYTIC precessing base motion
+`rod.PrecessingRotation` is used instead and the figure and summary say so.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+PAPER_KH_STAR = 0.552
+PAPER_MAX_ARCLENGTH = 2e-3
+
+
+def swimmer_window(sw, k_h, n_transient, spr=64):
+    """Rigid-swimmer trajectory: (t, x_base (T,3), q_base (T,4), precession half period)."""
+    import jax.numpy as jnp
+
+    from .. import swim
+    from ..rod._quat import qmul
+
+    tr = swim.simulate(sw, k_h, float(n_transient), samples_per_revolution=spr, throw=False)
+    if not bool(tr.success):
+        raise RuntimeError(f"swim.simulate stopped early at k_H = {k_h}")
+    t = np.asarray(tr.t)
+    r = np.asarray(tr.r)
+    last = slice(len(t) - 4 * spr, len(t))
+    az = np.unwrap(np.arctan2(r[last, 2], r[last, 1]))
+    rate = abs(np.polyfit(t[last], az, 1)[0])
+    t_rev = float(tr.revolution_time)
+    half = math.pi / rate if rate > 0 else math.inf
+    qlab = np.asarray(jnp.stack([qmul(a, b) for a, b in zip(tr.body_q, tr.q)]))
+    return t, np.asarray(tr.position), qlab, half, t_rev, np.degrees(np.asarray(tr.theta))
+
+
+def compute(quick: bool) -> dict:
+    import jax.numpy as jnp
+
+    from .. import params
+    from .. import rod as R
+
+    flag, fluid = params.Flagellum(), params.Fluid()
+    n_seg = 10 if quick else 30
+    ks = [0.6, 0.4] if quick else [0.8, 0.6, 0.55, 0.5, 0.4, 0.36]
+    max_revs = 1.5 if quick else 10.0
+    n_transient = 30.0 if quick else 200.0
+    rod = R.helix_rod(flag, n_seg)
+    eps = 3 * float(flag.filament_radius)
+    cp = R.CentrelineCoupling(viscosity=fluid.viscosity, eps=eps)
+    source = "rigid swimmer (jaxflick.swim.simulate, LinearHook)"
+    windows = {}
+    try:
+        from .stability import build_swimmer
+
+        sw, sw_src = build_swimmer(quick)
+        for k in ks:
+            windows[k] = swimmer_window(sw, k, n_transient)
+        source += f"; resistance: {sw_src}"
+    except Exception as err:  # noqa: BLE001 - reported, never silent
+        windows = {}
+        source = (
+            f"ANALYTIC precession (rod.PrecessingRotation, cone 30 deg, period 10 "
+            f"revolutions) because jaxflick.swim failed: {type(err).__name__}: {err}"
+        )
+    results = []
+    for k in ks:
+        if windows:
+            t, xb, qb, half, t_rev, theta = windows[k]
+            precessing = half > 1.5 * t_rev
+            results.append(
+                dict(
+                    k=k,
+                    t=t,
+                    xb=xb,
+                    qb=qb,
+                    half=half,
+                    t_rev=t_rev,
+                    precessing=precessing,
+                    theta_max=float(theta[-64 * 4 :].max()),
+                )
+            )
+        else:
+            t_rev = 1e-2
+            results.append(dict(k=k, half=5 * t_rev, t_rev=t_rev, precessing=True, theta_max=30.0))
+    halves = [r["half"] for r in results if r["precessing"]]
+    match = max(halves) if halves else 2 * results[0]["t_rev"]
+    out = []
+    for r in results:
+        dur = min(r["half"] if r["precessing"] else match, max_revs * r["t_rev"])
+        if windows:
+            t = r["t"]
+            i0 = int(np.searchsorted(t, t[-1] - dur - 2 * r["t_rev"]))
+            i0 = max(0, min(i0, len(t) - 8))
+            base = R.BaseMotion(t[i0:] - t[i0], r["xb"][i0:], r["qb"][i0:])
+        else:
+            w = 2 * math.pi / r["t_rev"]
+            base = R.PrecessingRotation(
+                omega=w, cone_angle=math.radians(30), precession_rate=w / 10
+            )
+        n_save = 16 if quick else 121
+        ts = jnp.linspace(0.0, dur, n_save)
+        sol = R.simulate(rod, cp, base, ts)
+        disp = np.asarray(R.endpoint_displacement(rod, base, sol))
+        stretch, seg = R.arclength_change(sol)
+        rig = np.asarray(jnp.stack([R.rigid_state(rod, base, tt).x for tt in ts]))
+        out.append(
+            dict(
+                k=r["k"],
+                duration=float(dur),
+                duration_revs=float(dur / r["t_rev"]),
+                truncated=bool(dur < (r["half"] if r["precessing"] else match)),
+                precessing=bool(r["precessing"]),
+                theta_max_deg=r["theta_max"],
+                displacement=float(disp[-1]),
+                disp_t=disp,
+                ts=np.asarray(ts),
+                flex=np.asarray(sol.x),
+                rigid=rig,
+                arclength=float(np.max(np.abs(np.asarray(seg)))),
+                steps=int(sol.num_steps),
+            )
+        )
+    return dict(rod=rod, cases=out, source=source, n_seg=n_seg, eps=eps)
+
+
+def run(out: Path, quick: bool) -> dict:
+    from ..plots._rod import fig4, write_movie
+
+    out = Path(out)
+    res = compute(quick)
+    cases = res["cases"]
+    ks = [c["k"] for c in cases]
+    disp = [c["displacement"] for c in cases]
+    arc = [c["arclength"] for c in cases]
+    k_star = float("nan")
+    try:
+        summ = out / ".stages" / "stability.json"
+        if summ.exists():
+            import json
+
+            k_star = float(json.loads(summ.read_text())["result"]["k_star"]["ours"])
+    except Exception:  # noqa: BLE001 - the line is only drawn when known
+        k_star = float("nan")
+    note = f"base motion: {res['source']}; N = {res['n_seg']} segments, coupling (b) eps = 3a"
+    if any(c["truncated"] for c in cases):
+        note += "; windows capped (quick)" if quick else "; some windows capped"
+    fig = fig4(ks, disp, k_star=k_star, note=note[:220], arclength=arc)
+    fig.savefig(out / "fig4_flexible_flagellum.png", dpi=150)
+    movies = []
+    for c in cases:
+        if c is cases[0] or not quick:
+            step = 1
+            p = out / f"movie_flexible_kH_{c['k']:.2f}.gif"
+            write_movie(
+                p,
+                c["ts"][::step],
+                c["flex"][::step],
+                c["rigid"][::step],
+                title=f"k_H = {c['k']:.2f}",
+            )
+            movies.append(p.name)
+    summary = {
+        "base_motion_source": res["source"],
+        "n_segments": res["n_seg"],
+        "coupling": "centreline regularized Stokeslets + rotlets + dipoles, eps = 3 a",
+        "endpoint_displacement_um": {f"{c['k']:.2f}": 1e6 * c["displacement"] for c in cases},
+        "window_revolutions": {f"{c['k']:.2f}": c["duration_revs"] for c in cases},
+        "precessing": {f"{c['k']:.2f}": c["precessing"] for c in cases},
+        "window_truncated": {f"{c['k']:.2f}": c["truncated"] for c in cases},
+        "max_arclength_change": {
+            "ours": float(max(arc)),
+            "paper": PAPER_MAX_ARCLENGTH,
+            "note": "max |segment strain| over all Fig 4 runs; paper: at most 0.2%",
+        },
+        "k_star_line": {
+            "ours": k_star,
+            "paper": PAPER_KH_STAR,
+            "note": "from the stability stage (nan if it has not run)",
+        },
+        "movies": movies,
+        "implicit_steps": {f"{c['k']:.2f}": c["steps"] for c in cases},
+    }
+    return summary
