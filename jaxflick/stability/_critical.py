@@ -1,0 +1,288 @@
+"""Critical stiffness k_H* (root of max|multiplier| - 1), batch over bodies, sensitivities.
+
+See the package docstring of `jaxflick.stability` (paper §III.A).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .._validate import check_range
+from ..swim import Swimmer
+from ._map import _check_n_steps, _floquet_core, floquet, spectral_radius
+
+
+def _rho_minus_one(k_h, sw, n_steps):
+    """g(k_h) = spectral radius of dP/dc at the fixed point - 1 (tight inner tolerances)."""
+    _, J, _, _ = _floquet_core(sw, k_h, n_steps, 1e-12, 1e-13, 40)
+    return spectral_radius(J) - 1.0
+
+
+def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
+    """Bracketing walk down `k_grid` then Newton, in ONE while loop around jvp(g).
+
+    Every iteration evaluates (g, dg/dk) = jax.jvp(g) at the current k (dg/dk by forward-mode
+    differentiation through the diffrax revolution and, by the implicit function theorem,
+    through the optimistix fixed point). Phase 0 walks the descending grid until g > 0 (the
+    first unstable stiffness from above) and starts Newton at the log-linear interpolation of
+    the bracket; phase 1 is Newton, k <- k - g / g'. One instance of jvp(g) in the graph keeps
+    the compile time down. Returns (k*, Newton steps, bracket (2,)).
+    """
+    n_grid = k_grid.shape[0]
+
+    def gg(k):
+        return jax.jvp(lambda x: _rho_minus_one(x, sw, n_steps), (k,), (jnp.ones_like(k),))
+
+    def cond(st):
+        return ~st["done"]
+
+    def body(st):
+        g, dg = gg(st["k"])
+        k = st["k"]
+        # phase 0: walking the grid from the stiff end
+        found = (st["phase"] == 0) & (g > 0) & (st["i"] > 0)
+        w = st["g_prev"] / (st["g_prev"] - g)
+        k_interp = jnp.exp(jnp.log(st["k_prev"]) + w * (jnp.log(k) - jnp.log(st["k_prev"])))
+        nxt = jnp.minimum(st["i"] + 1, n_grid - 1)
+        ran_out = (st["phase"] == 0) & ~found & (st["i"] + 1 >= n_grid)
+        ran_out = ran_out | ((st["i"] == 0) & (g > 0))  # unstable already at the stiff end
+        # phase 1: Newton
+        step = g / dg
+        k_newton = k - step
+        conv = (st["phase"] == 1) & (jnp.abs(step) <= atol + rtol * jnp.abs(k))
+        k_new = jnp.where(st["phase"] == 1, k_newton, jnp.where(found, k_interp, k_grid[nxt]))
+        bracket = jnp.where(found, jnp.stack([k, st["k_prev"]]), st["bracket"])
+        n_newton = st["n_newton"] + (st["phase"] == 1)
+        return {
+            "i": st["i"] + 1,
+            "phase": jnp.where(found | (st["phase"] == 1), 1, 0),
+            "k": k_new,
+            "k_prev": k,
+            "g_prev": g,
+            "bracket": bracket,
+            "n_newton": n_newton,
+            "done": conv | ran_out | (n_newton >= max_steps),
+            "failed": ran_out | ((n_newton >= max_steps) & ~conv) | ~jnp.isfinite(k_new),
+        }
+
+    st0 = {
+        "i": jnp.asarray(0),
+        "phase": jnp.asarray(0),
+        "k": k_grid[0],
+        "k_prev": k_grid[0],
+        "g_prev": jnp.asarray(-1.0),
+        "bracket": jnp.stack([k_grid[-1], k_grid[0]]),
+        "n_newton": jnp.asarray(0),
+        "done": jnp.asarray(False),
+        "failed": jnp.asarray(False),
+    }
+    st = jax.lax.while_loop(cond, body, st0)
+    k = eqx.error_if(
+        st["k_prev"],
+        st["failed"],
+        "critical_kh: no crossing of max|multiplier| = 1 on the scan grid, or Newton did not "
+        "converge (widen k_range or raise max_steps)",
+    )
+    return k, st["n_newton"], st["bracket"]
+
+
+def _kstar_diff(sw, k_grid, n_steps=32, rtol=1e-10, atol=1e-10, max_steps=30):
+    """k* as a function of the swimmer, forward-mode differentiable (implicit derivative)."""
+    f = jax.custom_jvp(lambda s, g: _critical_loop(s, g, n_steps, rtol, atol, max_steps)[0])
+
+    @f.defjvp
+    def _(primals, tangents):
+        s, g = primals
+        k = f(s, g)
+        _, g_p = jax.jvp(lambda x: _rho_minus_one(k, x, n_steps), (s,), (tangents[0],))
+        _, g_k = jax.jvp(lambda x: _rho_minus_one(x, s, n_steps), (k,), (jnp.ones_like(k),))
+        return k, -g_p / g_k
+
+    return f(sw, k_grid)
+
+
+class CriticalResult(eqx.Module):
+    """k_H* and diagnostics: `k_h` (critical stiffness), `newton_steps`, `bracket` (2,) the
+    grid interval that started Newton, `multipliers` (2,) complex at k_h,
+    `multipliers_below`/`multipliers_above` (2,) at k_h (1 -+ `probe`), `complex_pair`
+    (bool: a complex pair crosses the unit circle, Neimark-Sacker)."""
+
+    k_h: jnp.ndarray
+    newton_steps: jnp.ndarray
+    bracket: jnp.ndarray
+    multipliers: jnp.ndarray
+    multipliers_below: jnp.ndarray
+    multipliers_above: jnp.ndarray
+    complex_pair: jnp.ndarray
+
+
+def _scan_grid(k_range, n_scan):
+    """Descending log-spaced grid from k_range[1] to k_range[0]."""
+    lo, hi = k_range
+    return jnp.exp(jnp.linspace(jnp.log(hi), jnp.log(lo), n_scan))
+
+
+def _check_scan(k_range, n_scan):
+    check_range("k_range[0]", k_range[0], low=0.0)
+    check_range("k_range[1]", k_range[1], low=float(k_range[0]))
+    if int(n_scan) < 2:
+        raise ValueError(f"n_scan = {n_scan!r} is invalid: it must be an integer >= 2")
+
+
+@eqx.filter_jit
+def _critical_jit(sw, k_grid, n_steps, rtol, atol, max_steps):
+    return _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps)
+
+
+def critical_kh(
+    swimmer: Swimmer,
+    *,
+    k_range=(0.25, 2.0),
+    n_scan: int = 10,
+    probe: float = 0.05,
+    n_steps: int = 32,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    max_steps: int = 30,
+) -> CriticalResult:
+    """Critical hook stiffness k_H*: the root of max|multiplier|(k_h) - 1 (paper §III.A).
+
+    Walking down a log-spaced grid of `n_scan` values from k_range[1] brackets the stiffest
+    k_h where the orbit is unstable; Newton then converges from the interpolated crossing, its
+    derivative d rho/d k_h by forward-mode differentiation through the fixed point (implicit
+    function theorem, optimistix ImplicitAdjoint) and the diffrax revolution: no finite
+    differences. The multipliers at and on both sides of k_H* come from `floquet`.
+    For derivatives of k_H* with respect to the swimmer use `kh_sensitivities` (implicit).
+
+    **Arguments:** `swimmer`, `k_range` (lo, hi) > 0, `n_scan` >= 2, `probe` relative offset
+    for the side multipliers, `n_steps` per revolution, Newton `rtol`, `atol`, `max_steps`
+    (no bracket or no convergence raises).
+    **Returns:** `CriticalResult`.
+    """
+    _check_scan(k_range, n_scan)
+    check_range("probe", probe, low=0.0, high=0.5)
+    _check_n_steps(n_steps)
+    k, nit, bracket = _critical_jit(
+        swimmer, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps
+    )
+    fl = [floquet(swimmer, kk, n_steps=n_steps) for kk in (k, k * (1 - probe), k * (1 + probe))]
+    m = fl[0].multipliers
+    return CriticalResult(
+        k, nit, bracket, m, fl[1].multipliers, fl[2].multipliers, jnp.abs(jnp.imag(m[0])) > 0
+    )
+
+
+@eqx.filter_jit
+def _batch_jit(sw, body_resistances, k_grid, n_steps, rtol, atol, max_steps):
+    def one(Rb):
+        s = eqx.tree_at(lambda m: m.body_resistance, sw, Rb)
+        return _critical_loop(s, k_grid, n_steps, rtol, atol, max_steps)[0]
+
+    return jax.vmap(one)(body_resistances)
+
+
+def critical_kh_batch(
+    swimmer: Swimmer,
+    body_resistances,
+    *,
+    k_range=(0.25, 2.0),
+    n_scan: int = 10,
+    n_steps: int = 32,
+    rtol: float = 1e-10,
+    atol: float = 1e-10,
+    max_steps: int = 30,
+):
+    """k_H* for a batch of cell bodies, vmapped under one compilation.
+
+    **Arguments:** `swimmer` (template: flagellum, hook model, motor torque),
+    `body_resistances` (B, 6, 6) body resistance matrices about the attachment point (e.g.
+    `jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, gap=0.0))(bodies)` for a batched
+    `CellBody`, or stacked `stokes.body_resistance` results), other arguments as `critical_kh`.
+    **Returns:** (B,) critical k_h.
+    """
+    R = jnp.asarray(body_resistances, float)
+    if R.ndim != 3 or R.shape[1:] != (6, 6):
+        raise ValueError(f"body_resistances has shape {R.shape}; expected shape (B, 6, 6)")
+    _check_scan(k_range, n_scan)
+    _check_n_steps(n_steps)
+    return _batch_jit(swimmer, R, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
+
+
+GEOMETRY_PARAMETERS = (
+    "body_length",
+    "body_width",
+    "pitch",
+    "helix_radius",
+    "contour_length",
+    "filament_radius",
+)
+
+
+def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 400):
+    """A differentiable `build(params) -> Swimmer` for `kh_sensitivities`.
+
+    Closed-form spheroid body (`stokes.spheroid_resistance`, gap 0) and resistive-force-theory
+    flagellum (`swim.rft_flagellum_resistance`): both differentiable in the geometry (the
+    Stokeslet matrices need concrete point counts). Parameters (SI): `GEOMETRY_PARAMETERS`;
+    missing ones take Table I values. **Returns:** `(build, table1)`, table1 the default dict.
+    """
+    from . import params as prm
+    from . import stokes, swim
+
+    b0, f0 = prm.CellBody(), prm.Flagellum()
+    table1 = {
+        "body_length": float(b0.length),
+        "body_width": float(b0.width),
+        "pitch": float(f0.pitch),
+        "helix_radius": float(f0.helix_radius),
+        "contour_length": float(f0.length),
+        "filament_radius": float(f0.filament_radius),
+    }
+
+    def build(p):
+        q = {**table1, **p}
+        body = prm.CellBody(length=q["body_length"], width=q["body_width"])
+        flag = prm.Flagellum(
+            pitch=q["pitch"],
+            helix_radius=q["helix_radius"],
+            length=q["contour_length"],
+            filament_radius=q["filament_radius"],
+        )
+        fluid = prm.Fluid()
+        return swim.Swimmer(
+            body_resistance=stokes.spheroid_resistance(body, fluid, gap=0.0),
+            flagellum_resistance=swim.rft_flagellum_resistance(flag, fluid, n=n_rft),
+            tip=jnp.zeros(3),
+            motor_torque=motor_torque,
+            hook_model=swim.LinearHook() if hook_model is None else hook_model,
+        )
+
+    return build, table1
+
+
+def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_steps: int = 32):
+    """Logarithmic sensitivities d ln k_H* / d ln p of k_H* to named parameters.
+
+    Forward-mode autodiff through `build` (the resistance assembly) and the implicit
+    derivative of the root k_H* (dk* = -g_p dp / g_k, g = rho - 1) and, inside g, of the
+    fixed point. Forward mode only (the revolution uses diffrax ForwardMode).
+
+    **Arguments:** `build(params) -> Swimmer` (differentiable in `params`), `params` a dict
+    name -> positive scalar, other arguments as `critical_kh`.
+    **Returns:** `(k_star, {name: d ln k*/d ln p})`.
+    """
+    _check_scan(k_range, n_scan)
+    _check_n_steps(n_steps)
+    names = sorted(params)
+    p0 = jnp.array([float(params[n]) for n in names])
+    k_grid = _scan_grid(k_range, int(n_scan))
+
+    def f(logp):
+        sw = build(dict(zip(names, jnp.exp(logp))))
+        v = jnp.log(_kstar_diff(sw, k_grid, n_steps))
+        return v, v
+
+    grads, lk = jax.jit(jax.jacfwd(f, has_aux=True))(jnp.log(p0))
+    return float(jnp.exp(lk)), {n: float(g) for n, g in zip(names, grads)}
