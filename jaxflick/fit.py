@@ -166,6 +166,7 @@ class _Problem(eqx.Module):
     fixed_sharpness: float | None = eqx.field(static=True)
     unravel_extra: Callable | None = eqx.field(static=True)
     prior: Prior
+    gradient: str = eqx.field(static=True, default="reverse")
 
     @property
     def n_ei(self) -> int:
@@ -272,7 +273,7 @@ def _solve(theta0, pb, weights, max_steps, tol):
     """One fit (weights (n,)) or a vmapped batch of fits (weights (B, n)), one compilation."""
 
     def one(w):
-        return _lbfgs(lambda th: _nlp(th, pb, w), theta0, max_steps, tol)
+        return _lbfgs(_objective(pb, w), theta0, max_steps, tol)
 
     return one(weights) if weights.ndim == 1 else jax.vmap(one)(weights)
 
@@ -289,11 +290,39 @@ def _margins_jit(theta, pb):
 
 @eqx.filter_jit
 def _hessian(theta, pb, weights):
+    if pb.gradient == "forward":  # forward over forward: for a k_H* with forward-mode only
+        return jax.jacfwd(jax.jacfwd(_nlp))(theta, pb, weights)
     return jax.hessian(_nlp)(theta, pb, weights)
 
 
-def _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init) -> _Problem:
+def _objective(pb: _Problem, weights):
+    """theta -> objective. With `gradient="forward"` its reverse-mode derivative is computed
+    by forward mode (`jax.jacfwd`, p tangents: cheap for the few fit parameters), so the fit
+    works with a k_H* that supports forward-mode differentiation only (e.g. implicit
+    derivatives through a root find whose loop cannot be reverse-differentiated)."""
+    if pb.gradient == "reverse":
+        return lambda th: _nlp(th, pb, weights)
+
+    @jax.custom_vjp
+    def f(th):
+        return _nlp(th, pb, weights)
+
+    def fwd(th):
+        return _nlp(th, pb, weights), jax.jacfwd(lambda t: _nlp(t, pb, weights))(th)
+
+    def bwd(g, ct):
+        return (ct * g,)
+
+    f.defvjp(fwd, bwd)
+    return f
+
+
+def _problem(
+    data, criterion, kh_star, stiffness, sharpness, prior, extra_init, gradient="reverse"
+) -> _Problem:
     """Validate the options at the Python boundary and build the problem."""
+    if gradient not in ("reverse", "forward"):
+        raise ValueError(f"gradient = {gradient!r} is invalid: use 'reverse' or 'forward'")
     if not isinstance(data, FitData):
         raise ValueError(f"data must be a FitData, got {type(data).__name__}")
     if not (criterion in ("dynamic", "euler") or callable(criterion)):
@@ -339,6 +368,7 @@ def _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init) 
         fixed_sharpness=sharpness,
         unravel_extra=unravel,
         prior=prior,
+        gradient=gradient,
     )
 
 
@@ -660,6 +690,7 @@ def fit_stiffness(
     throw: bool = True,
     progress: bool = False,
     bootstrap_chunk: int = 64,
+    gradient: str = "reverse",
 ) -> StiffnessFit:
     """Fit hook stiffness so a stability criterion explains the run labels (MAP + uncertainty).
 
@@ -677,10 +708,14 @@ def fit_stiffness(
     - `max_steps`, `tol`: L-BFGS iteration cap and gradient-norm tolerance.
     - `throw`: raise `RuntimeError` when the main fit does not converge.
     - `progress`: show a tqdm bar over the bootstrap refits.
+    - `bootstrap_chunk`: refits per vmapped batch (the last batch is padded: one compilation).
+    - `gradient`: "reverse" (jax.grad) or "forward" (the objective's gradient by jax.jacfwd,
+      and its Hessian forward-over-forward): for a callable `kh_star` that supports forward
+      mode only, such as `stability.critical_kh_batch` (implicit derivative of a while_loop).
 
     **Returns:** `StiffnessFit`.
     """
-    pb = _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init)
+    pb = _problem(data, criterion, kh_star, stiffness, sharpness, prior, extra_init, gradient)
     if int(n_bootstrap) != n_bootstrap or n_bootstrap < 0:
         raise ValueError(f"n_bootstrap = {n_bootstrap!r} is invalid: it must be an integer >= 0")
     if int(max_steps) != max_steps or max_steps < 1:

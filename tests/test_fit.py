@@ -255,9 +255,22 @@ def test_gradient_through_stability_kh_star_batch_matches_finite_differences():
     kw = dict(kh_star=kh_star, extra_init=jnp.asarray(0.0))
     f = lambda t: fit.negative_log_posterior(t, data, **kw)
     theta = jnp.asarray([0.0, 0.5, 1.0, 0.1])
-    g = jax.grad(f)(theta)
     e = jnp.asarray([0.0, 0.0, 0.0, 1.0])
+    # stability's root loop is forward-differentiable only: forward mode here, as the fit does
+    g = jax.jacfwd(f)(theta)
     fd = fd_jvp(f, theta, e, rel_step=1e-4)
     print(f"d objective / d extra: implicit {float(g[3]):.6g}, central difference {float(fd):.6g}")
     assert abs(float(g[3])) > 1e-4
     assert float(g[3]) == pytest.approx(float(fd), rel=1e-4)
+    res = fit.fit_stiffness(data, **kw, gradient="forward", prior=fit.Prior(extra_sd=0.3))
+    assert res.converged and float(res.hessian_min_eig) > 0
+
+
+def test_forward_mode_gradient_option_gives_the_same_fit():
+    data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
+    a = fit.fit_stiffness(data, kh_star=ks)
+    b = fit.fit_stiffness(data, kh_star=ks, gradient="forward")
+    np.testing.assert_allclose(b.value, a.value, rtol=1e-6)
+    np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-8)
+    with pytest.raises(ValueError, match="gradient = 'sideways' is invalid"):
+        fit.fit_stiffness(data, kh_star=ks, gradient="sideways")
