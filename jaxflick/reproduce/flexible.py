@@ -148,7 +148,7 @@ def run(out: Path, quick: bool) -> dict:
         if summ.exists():
             import json
 
-            k_star = float(json.loads(summ.read_text())["result"]["k_star"]["ours"])
+            k_star = float(json.loads(summ.read_text())["result"]["kh_star"]["ours"])
     except Exception:  # noqa: BLE001 - the line is only drawn when known
         k_star = float("nan")
     note = f"base motion: {res['source']}; N = {res['n_seg']} segments, coupling (b) eps = 3a"

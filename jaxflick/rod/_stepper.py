@@ -96,17 +96,12 @@ def ros2_solve(
     )
 
     def record(c):
-        def body(c):
-            hit = c["t"] >= ts[c["i"]] - 1e-15 * jnp.abs(ts[-1])
-            ys = jnp.where(hit, c["ys"].at[c["i"]].set(c["y"]), c["ys"])
-            return dict(c, ys=ys, i=c["i"] + hit.astype(int))
-
-        def cond(c):
-            return (c["i"] < nsave) & (
-                c["t"] >= ts[jnp.minimum(c["i"], nsave - 1)] - 1e-15 * jnp.abs(ts[-1])
-            )
-
-        return jax.lax.while_loop(cond, body, c)
+        # ts is strictly increasing and every step is clipped to hit the next save time, so
+        # at most one save time is reached per accepted step (no loop: reverse-differentiable)
+        i = jnp.minimum(c["i"], nsave - 1)
+        hit = (c["i"] < nsave) & (c["t"] >= ts[i] - 1e-15 * jnp.abs(ts[-1]))
+        ys = jnp.where(hit, c["ys"].at[i].set(c["y"]), c["ys"])
+        return dict(c, ys=ys, i=c["i"] + hit.astype(int))
 
     init = record(init)
 
