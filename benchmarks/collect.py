@@ -1,0 +1,37 @@
+"""Rebuild benchmarks/README.md from the results_<area>.md files the benchmark scripts write."""
+
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ORDER = ("hook", "stokes", "swim", "rod")
+
+HEADER = """# Benchmarks
+
+Each script times a jaxflick computation against a baseline of the same computation run in
+the same process (SciPy `solve_ivp`, a NumPy implementation, or the machine's dgemm rate), warms
+up first, calls `block_until_ready()`, and reports compile time separately from run time.
+Ratios, not absolute times, are the result: the machines are shared 2-core VMs. Timed
+assertions are never part of the tests.
+
+Run all: `bash benchmarks/run_all.sh [--quick]` (rewrites this file from the results below).
+
+"""
+
+
+def main():
+    parts = [HEADER]
+    for area in ORDER:
+        path = HERE / f"results_{area}.md"
+        if path.exists():
+            text = path.read_text().strip()
+            # demote the file's own title one level
+            text = "\n".join("#" + ln if ln.startswith("#") else ln for ln in text.splitlines())
+            parts.append(text + "\n\n")
+        else:
+            parts.append(f"## {area}\n\nNot run yet: `python benchmarks/{area}.py`.\n\n")
+    (HERE / "README.md").write_text("".join(parts).rstrip() + "\n")
+    print(f"wrote {HERE / 'README.md'}")
+
+
+if __name__ == "__main__":
+    main()
