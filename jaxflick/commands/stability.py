@@ -16,7 +16,8 @@ def register(subparsers):
             "unit circle (paper §III.A; the paper reports ~0.552 for the mean geometry). "
             "Prints k_H*, the multipliers at and on both sides of it, and the logarithmic "
             "sensitivities d ln k_H*/d ln p to the body and helix geometry (autodiff through "
-            "the closed-form spheroid + resistive-force-theory matrices)."
+            "the closed-form spheroid + resistive-force-theory matrices by default, or through "
+            "the regularized-Stokeslet assembly with --sensitivities stokeslet)."
         ),
     )
     p.add_argument(
@@ -37,6 +38,14 @@ def register(subparsers):
     p.add_argument("--probe", type=float, default=0.05, help="relative offset for side multipliers")
     p.add_argument(
         "--no-sensitivities", action="store_true", help="skip the geometric sensitivities"
+    )
+    p.add_argument(
+        "--sensitivities",
+        choices=("closed-form", "stokeslet"),
+        default="closed-form",
+        help="matrices the sensitivities are differentiated through: closed-form spheroid + "
+        "RFT (default, about a minute) or the regularized-Stokeslet assembly at the default "
+        "resolution (stability.kh_sensitivities_stokeslet; several minutes on 2 cores)",
     )
     p.set_defaults(func=_main)
 
@@ -82,7 +91,13 @@ def _main(args: argparse.Namespace) -> int:
         f"multipliers at {hi:.2f} k_H* (stable):   " + ", ".join(map(_fmt, res.multipliers_above))
     )
     print(f"complex pair crossing (Neimark-Sacker): {bool(res.complex_pair)}")
-    if not args.no_sensitivities:
+    if not args.no_sensitivities and args.sensitivities == "stokeslet":
+        geo = {"body_length": float(body.length), "body_width": float(body.width)}
+        k0, sens = stability.kh_sensitivities_stokeslet(geo, hook_model=_hook(args.hook))
+        print(f"sensitivities d ln k_H*/d ln p (regularized Stokeslets, k_H* = {k0:.6f}):")
+        for name, v in sens.items():
+            print(f"  {name:16s} {v:+.5f}")
+    elif not args.no_sensitivities:
         build, table1 = stability.geometry_builder(_hook(args.hook))
         table1.update(body_length=float(body.length), body_width=float(body.width))
         k0, sens = stability.kh_sensitivities(build, table1)

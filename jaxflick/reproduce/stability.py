@@ -18,6 +18,47 @@ import numpy as np
 
 PAPER_KH_STAR = 0.552
 
+# Static Stokeslet resolution of the full-mode sensitivities
+# (`stability.kh_sensitivities_stokeslet`); {} = the `stokes` defaults, the same matrices as
+# the full-mode k_H*.
+SENSITIVITY_RESOLUTION: dict = {}
+
+
+def sensitivities(quick: bool) -> dict:
+    """Summary entries: d ln k_H*/d ln p through the Stokeslet assembly and through RFT.
+
+    Full mode only (minutes of autodiff through the dense Stokeslet solve); quick mode
+    returns {} so the tests stay fast.
+    """
+    if quick:
+        return {}
+    import time
+
+    from .. import stability as st
+
+    t0 = time.perf_counter()
+    k_s, sens_s = st.kh_sensitivities_stokeslet(**SENSITIVITY_RESOLUTION)
+    t_s = time.perf_counter() - t0
+    build, table1 = st.geometry_builder()
+    k_r, sens_r = st.kh_sensitivities(build, table1)
+    return {
+        "kh_sensitivities_stokeslet": {
+            "kh_star": k_s,
+            "d_ln_kh_d_ln_p": sens_s,
+            "sum": float(sum(sens_s.values())),
+            "resolution": dict(SENSITIVITY_RESOLUTION) or "stokes defaults",
+            "seconds": t_s,
+            "note": "forward-mode autodiff through the regularized-Stokeslet mesh, assembly "
+            "and LU solve + implicit derivative of rho(k*, p) = 1; the sum is 0 by scale "
+            "invariance (k* is dimensionless)",
+        },
+        "kh_sensitivities_rft": {
+            "kh_star": k_r,
+            "d_ln_kh_d_ln_p": sens_r,
+            "note": "same, through the closed-form spheroid + resistive-force-theory matrices",
+        },
+    }
+
 
 def build_swimmer(quick: bool, hook_model=None):
     """The Table I mean-geometry swimmer used by the stage (see module docstring)."""
@@ -114,7 +155,7 @@ def run(out: pathlib.Path, quick: bool) -> dict:
     d = compute(quick)
     fig3(d).savefig(out / "fig3.png", dpi=130)
     crit, flo = d["crit"], d["floquet"]
-    return {
+    return sensitivities(quick) | {
         "resistance_source": d["source"],
         "hook_model": "linear, our coefficients (hook.linear_response, anchored fit, m_max 0.5)",
         "kh_star": {

@@ -37,6 +37,9 @@ from ._critical import critical_kh as critical_kh
 from ._critical import critical_kh_batch as critical_kh_batch
 from ._critical import geometry_builder as geometry_builder
 from ._critical import kh_sensitivities as kh_sensitivities
+from ._critical import kh_sensitivities_stokeslet as kh_sensitivities_stokeslet
+from ._critical import kh_star_stokeslet as kh_star_stokeslet
+from ._critical import stokeslet_resistances as stokeslet_resistances
 from ._crosscheck import line_map as line_map
 from ._crosscheck import section_points as section_points
 from ._map import FloquetResult as FloquetResult
@@ -60,6 +63,9 @@ __all__ = [
     "geometry_builder",
     "GEOMETRY_PARAMETERS",
     "kh_sensitivities",
+    "kh_sensitivities_stokeslet",
+    "kh_star_stokeslet",
+    "stokeslet_resistances",
     "line_map",
     "precession_sweep",
     "return_map",
