@@ -38,8 +38,9 @@ def _blocks_close(ad, fd, rtol):
 def test_stokeslet_resistance_tangents_match_fd():
     """dR/d ln p by jvp through the Stokeslet assembly vs central differences (coarse mesh).
 
-    h = 1e-4 in ln p: truncation ~h^2 R''' ~ 1e-8, round-off ~1e-16/h ~ 1e-12 (relative to
-    each block's largest entry); 1e-6 leaves margin for the third derivative of the mesh.
+    h = 1e-4 in ln p: truncation ~h^2 |R'''| / (6 |R'|), 1e-9 to 3e-7 (largest for the pitch,
+    observed 2.5e-7), round-off ~cond(G) 1e-16 / h, relative to each block's largest entry;
+    1e-6 is the asserted bound.
     """
     R_b, R_f, dR = st.stokeslet_resistances(**COARSE)
     # the O(N^2) adjoint JVP rule equals plain jvp through stokes.*_resistance (LU included)
