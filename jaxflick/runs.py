@@ -465,8 +465,12 @@ _LOAD_MODELS = ("stokes", "rft")
 
 
 def _run_key(runs: Runs, flagellum: Flagellum, fluid: Fluid) -> dict:
+    from . import __version__
+
     f = runs.flagella(flagellum)
     return {
+        # the package version: a new release never re-uses loads or k_H* of an older one
+        "jaxflick_version": __version__,
         "body_length": np.asarray(runs.body_length),
         "body_width": np.asarray(runs.body_width),
         "speed": np.asarray(runs.speed),
