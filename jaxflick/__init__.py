@@ -2,7 +2,15 @@
 
 Importing jaxflick switches JAX to float64 (the one global setting the package makes): the
 Kirchhoff integrations, Stokeslet solves and Floquet multipliers need double precision.
+
+Modules (one capability each): `hook` (Kirchhoff rod, Eqs 1-5, A1), `mesh` and `stokes`
+(regularized Stokeslets, resistance matrices, free swimmer), `rft` (1D model of Son et al.),
+`swim` (rigid flagellum on a linearized hook, Eqs 6-8), `stability` (return map, Floquet
+multipliers, k_H*), `rod` (flexible flagellum, Eqs 9-12), `runs` and `fit` (observed runs,
+stiffness fitting), `plots` (one function per figure). Submodules are imported on first use.
 """
+
+import importlib
 
 import jax
 
@@ -14,3 +22,15 @@ from .params import Fluid as Fluid  # noqa: E402
 from .params import Hook as Hook  # noqa: E402
 
 __version__ = "0.1.0"
+
+_SUBMODULES = ("fit", "hook", "mesh", "plots", "rft", "rod", "runs", "stability", "stokes", "swim")
+
+
+def __getattr__(name):
+    if name in _SUBMODULES:
+        return importlib.import_module(f".{name}", __name__)
+    raise AttributeError(f"module 'jaxflick' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_SUBMODULES))

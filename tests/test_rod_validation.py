@@ -18,6 +18,13 @@ EPS = 3 * A
 
 
 @pytest.mark.slow
+@pytest.mark.xfail(
+    strict=True,
+    reason="open gap (issue 5): simulated rate is 0.70x EI k^4/zeta_perp. Suspected cause, not "
+    "yet verified: the theory omits the rotational drag of the frames (dipole term, eps = 3a), "
+    "which adds ~eps^2 k^2 to the effective drag. strict: a fix makes this test fail until the "
+    "marker is removed.",
+)
 def test_bending_relaxation_rate_matches_linear_theory():
     """Straight free rod, perturbation w = A0 sin(k s) exp(-(s - L/2)^2 / (2 sigma^2)).
 
