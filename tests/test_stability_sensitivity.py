@@ -72,9 +72,10 @@ def test_stokeslet_sensitivity_bad_input():
         st.stokeslet_resistances(n_rings=1)
 
 
-# Modest fixed resolution for the slow check (the tube rule spacing <= r is not met: this is a
-# derivative check at a fixed discretization, not a converged k*).
-MODEST = dict(n_body=200, n_rings=120, n_per_ring=5)
+# The slow check runs at the `stokes` default resolution (800 body points, 321 rings x 7), the
+# matrices of the full-mode k_H* = 0.550: with the O(N^2) adjoint JVP the six tangents cost
+# ~10 s; the run is dominated by compiling the critical-k loop (~2-3 min in all on 2 cores).
+RESOLUTION: dict = {}
 
 
 @pytest.mark.slow
@@ -83,22 +84,34 @@ def test_kh_sensitivities_stokeslet_vs_fd():
 
     Tolerance rtol 1e-3: the FD step h = 1e-3 in ln p has truncation error ~h^2 ~ 1e-6 and
     round-off ~ (Newton tolerance 1e-10 on k* and fixed-point tolerance 1e-12) / h ~ 1e-7;
-    the implicit derivative is exact up to those inner tolerances. The observed agreement
-    (printed) is much better than 1e-3; 1e-3 is the issue's tolerance.
+    the implicit derivative is exact up to those inner tolerances. Observed (printed):
+    3e-7 (body_length), 1e-5 (pitch: its sensitivity is small, -0.019, so the FD truncation
+    error ~2e-7 is relatively larger); 1e-3 is the issue's tolerance.
     """
     t0 = time.perf_counter()
-    k_star, sens = st.kh_sensitivities_stokeslet(**MODEST)
+    k_star, sens = st.kh_sensitivities_stokeslet(**RESOLUTION)
     t_ad = time.perf_counter() - t0
     t1, h = _table1(), 1e-3
-    print(f"\nStokeslet k* = {k_star:.6f} at {MODEST} (autodiff: {t_ad:.0f} s)")
+    print(
+        f"\nStokeslet k* = {k_star:.6f} at {RESOLUTION or 'the stokes defaults'} "
+        f"(autodiff: {t_ad:.0f} s)"
+    )
     for name in ("body_length", "pitch"):
-        kp = st.kh_star_stokeslet({name: t1[name] * np.exp(h)}, **MODEST)
-        km = st.kh_star_stokeslet({name: t1[name] * np.exp(-h)}, **MODEST)
+        kp = st.kh_star_stokeslet({name: t1[name] * np.exp(h)}, **RESOLUTION)
+        km = st.kh_star_stokeslet({name: t1[name] * np.exp(-h)}, **RESOLUTION)
         fd = (np.log(kp) - np.log(km)) / (2 * h)
         rel = abs(fd - sens[name]) / abs(sens[name])
         print(f"  {name:16s} autodiff {sens[name]:+.6f}  FD {fd:+.6f}  rel diff {rel:.1e}")
         assert rel < 1e-3, (name, sens[name], fd)
-    k0 = st.kh_star_stokeslet(**MODEST)
+    # Same matrices as the reproduce stage's full-mode k_H* (Swimmer.from_params defaults,
+    # cached stokes.*_resistance): the traced assembly reproduces it to Newton tolerance.
+    from jaxflick import params, swim
+
+    sw = swim.Swimmer.from_params(params.CellBody(), params.Flagellum(), params.Fluid())
+    k_ref = float(st.critical_kh(sw).k_h)
+    print(f"  critical_kh(Swimmer.from_params(...)) = {k_ref:.8f} (paper ~0.552)")
+    assert abs(k_ref - k_star) < 1e-7 * k_star
+    k0 = st.kh_star_stokeslet(**RESOLUTION)
     assert abs(k0 - k_star) < 1e-8 * k_star
     print("d ln k*/d ln p (Stokeslet, this resolution):")
     for name, v in sens.items():
