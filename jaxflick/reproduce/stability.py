@@ -6,6 +6,9 @@ disk) and our own linear hook response (`hook.linear_response`). Quick mode (tes
 closed-form spheroid body and the resistive-force-theory flagellum
 (`swim.rft_flagellum_resistance`),
 shorter runs and a coarser sweep -- its numbers are labelled as such in the summary.
+Full mode also reports d ln k_H*/d ln p for the six geometric parameters, through the
+Stokeslet assembly (`stability.kh_sensitivities_stokeslet`, default resolution: the same
+matrices as k_H*) and through closed-form + RFT (`stability.kh_sensitivities`), ~3 min.
 """
 
 from __future__ import annotations

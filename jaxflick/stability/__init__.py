@@ -17,7 +17,12 @@ the eigenvalues of jax.jacfwd(P)(c*). k_H* is the root of rho(k_h) - 1 (rho the 
 radius) by Newton (a bracketing walk down a k_h grid, then Newton steps, in one while loop),
 whose derivative d rho/d k_h goes by forward-mode differentiation through the revolution and
 by implicit differentiation through c* (optimistix ImplicitAdjoint): no finite differences.
-Derivatives of k_H* itself use the implicit function theorem again (`kh_sensitivities`).
+Derivatives of k_H* itself use the implicit function theorem again: `kh_sensitivities`
+through any differentiable `build(params) -> Swimmer` (e.g. `geometry_builder`: closed-form
+spheroid + RFT), and `kh_sensitivities_stokeslet` through the regularized-Stokeslet mesh and
+assembly at a static resolution (`stokeslet_resistances`; the dense solve differentiated by
+the exact identity dR = dK^T X + X^T dK - X^T dG X / mu, reusing the LU), with
+`kh_star_stokeslet` the matching k_H* for finite-difference checks.
 
 Cross-checks with the paper's own methods (host-side NumPy analysis of `swim.simulate`
 trajectories): `line_map` (the 1-D line Poincare map g of §III.A) and `section_points` (direct
