@@ -65,11 +65,25 @@ def run_notebook(path, *, timeout=600):
     old = os.environ.get("JAXFLICK_QUICK")
     os.environ["JAXFLICK_QUICK"] = "1"
     try:
-        NotebookClient(nb, timeout=timeout, kernel_name="python3",
-                       resources={"metadata": {"path": str(path.parent)}}).execute()
+        NotebookClient(
+            nb,
+            timeout=timeout,
+            kernel_name="python3",
+            resources={"metadata": {"path": str(path.parent)}},
+        ).execute()
     finally:
         if old is None:
             os.environ.pop("JAXFLICK_QUICK", None)
         else:
             os.environ["JAXFLICK_QUICK"] = old
     return nb
+
+
+def notebook_text(nb) -> str:
+    """All text and text/plain outputs of an executed notebook, joined by newlines."""
+    out = []
+    for cell in nb.cells:
+        for o in cell.get("outputs", []):
+            out.append(o.get("text", ""))
+            out.append(str(o.get("data", {}).get("text/plain", "")))
+    return "\n".join(out)

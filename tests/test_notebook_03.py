@@ -2,25 +2,16 @@
 
 from pathlib import Path
 
-from helpers import run_notebook
+from helpers import notebook_text, run_notebook
 
 NOTEBOOK = Path(__file__).resolve().parents[1] / "notebooks" / "03_stability.ipynb"
-
-
-def _text(nb):
-    out = []
-    for cell in nb.cells:
-        for o in cell.get("outputs", []):
-            out.append(o.get("text", ""))
-            out.append(str(o.get("data", {}).get("text/plain", "")))
-    return "\n".join(out)
 
 
 def test_notebook_03_runs():
     """The stability notebook runs; the interpolated |lambda| = 1 crossing lies in the scan
     interval and both figures are drawn."""
     nb = run_notebook(NOTEBOOK, timeout=600)
-    text = _text(nb)
+    text = notebook_text(nb)
     line = next(ln for ln in text.splitlines() if ln.startswith("linear interpolation"))
     k = float(line.split("~")[1])
     assert 0.35 < k < 1.0
