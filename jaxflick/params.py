@@ -27,14 +27,16 @@ EI_EULER_SON = 1.0e-26
 MOTOR_TORQUE_TYPICAL = 2000e-21
 MOTOR_TORQUE_RANGE = (1000e-21, 4000e-21)
 
+
 def _f(default):
     return eqx.field(default=default, converter=jnp.asarray)
 
 
 def _check_fields(module: eqx.Module, limits: dict[str, tuple[float, float, str]]):
     for name, (low, high, unit) in limits.items():
-        check_range(f"{type(module).__name__}.{name}", getattr(module, name), low=low, high=high,
-                    unit=unit)
+        check_range(
+            f"{type(module).__name__}.{name}", getattr(module, name), low=low, high=high, unit=unit
+        )
 
 
 class CellBody(eqx.Module):

@@ -42,8 +42,9 @@ def test_readme_quick_start_is_two_commands_and_ci_runs_the_test_one():
 
 
 def test_module_entry_point_runs():
-    out = subprocess.run([sys.executable, "-m", "jaxflick.cli", "--help"], capture_output=True,
-                         text=True, check=True)
+    out = subprocess.run(
+        [sys.executable, "-m", "jaxflick.cli", "--help"], capture_output=True, text=True, check=True
+    )
     assert "reproduce" in out.stdout
 
 
@@ -67,8 +68,11 @@ def test_report_tabulates_comparisons(tmp_path):
         "jaxflick_version": "x",
         "quick": True,
         "stages": {
-            "s": {"kh_star": {"ours": 0.5, "paper": 0.552, "note": "n"},
-                  "fit": {"EI": {"ours": 1.0, "paper": 2.0, "synthetic": True}}, "other": 3}
+            "s": {
+                "kh_star": {"ours": 0.5, "paper": 0.552, "note": "n"},
+                "fit": {"EI": {"ours": 1.0, "paper": 2.0, "synthetic": True}},
+                "other": 3,
+            }
         },
     }
     text = write_report(summary, tmp_path / "report.md")

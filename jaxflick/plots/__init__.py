@@ -4,11 +4,11 @@ Figures are built with `matplotlib.figure.Figure` (never pyplot), so no backend 
 state is touched; save with `fig.savefig(path)`.
 """
 
-from ._hook import fig2_hook_shape as fig2_hook_shape  # noqa: E402
-from ._hook import fig6_linear_response as fig6_linear_response  # noqa: E402
-from ._hook import fig7_force_effect as fig7_force_effect  # noqa: E402
-from ._hydro import fig1_mean as fig1_mean  # noqa: E402
-from ._runs import fig1_runs as fig1_runs  # noqa: E402
-from ._runs import fig5_runs as fig5_runs  # noqa: E402
-from ._stability import fig3 as fig3  # noqa: E402
-from ._rod import fig4 as fig4  # noqa: E402
+from ._hook import fig2_hook_shape as fig2_hook_shape
+from ._hook import fig6_linear_response as fig6_linear_response
+from ._hook import fig7_force_effect as fig7_force_effect
+from ._hydro import fig1_mean as fig1_mean
+from ._rod import fig4 as fig4
+from ._runs import fig1_runs as fig1_runs
+from ._runs import fig5_runs as fig5_runs
+from ._stability import fig3 as fig3

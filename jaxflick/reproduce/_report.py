@@ -31,8 +31,10 @@ def _fmt(x) -> str:
 
 
 def _difference(ours, paper) -> str:
-    if isinstance(ours, int | float) and isinstance(paper, int | float) and not isinstance(
-        ours, bool
+    if (
+        isinstance(ours, int | float)
+        and isinstance(paper, int | float)
+        and not isinstance(ours, bool)
     ):
         if paper != 0 and math.isfinite(ours):
             return f"{100 * (ours - paper) / abs(paper):+.1f}%"
