@@ -78,3 +78,15 @@ def test_report_tabulates_comparisons(tmp_path):
     text = write_report(summary, tmp_path / "report.md")
     assert "| s | kh_star | 0.5 | 0.552 | -9.4% | n |" in text
     assert "*synthetic*" in text and "fit.EI" in text
+
+
+def test_summary_keeps_stages_finished_earlier(tmp_path):
+    from jaxflick import __version__
+
+    marker = tmp_path / ".stages" / "hook.json"
+    marker.parent.mkdir(parents=True)
+    marker.write_text(json.dumps({"quick": True, "version": __version__, "result": {"x": 1}}))
+    summary = reproduce(tmp_path, quick=True, stages=[])
+    assert summary["stages"] == {"hook": {"x": 1}}
+    # a marker from the other mode is not mixed in
+    assert reproduce(tmp_path, quick=False, stages=[])["stages"] == {}

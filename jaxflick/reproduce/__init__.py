@@ -32,6 +32,19 @@ def _stage_file(out: Path, name: str) -> Path:
     return out / ".stages" / f"{name}.json"
 
 
+def _finished(marker: Path, quick: bool, version: str):
+    """The saved result of a stage finished earlier with the same mode and version, or None."""
+    if not marker.exists():
+        return None
+    try:
+        saved = json.loads(marker.read_text())
+    except json.JSONDecodeError:
+        return None
+    if saved.get("quick") == quick and saved.get("version") == version and "result" in saved:
+        return saved["result"]
+    return None
+
+
 def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> dict:
     """Run the pipeline into folder `out`; returns the summary dict also written to summary.json.
 
@@ -50,17 +63,12 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> 
     chosen = [(n, m) for n, m in STAGES if stages is None or n in stages]
     summary = {"jaxflick_version": __version__, "quick": quick, "stages": {}}
     summary_path = out / "summary.json"
+    chosen_names = {n for n, _ in chosen}
     for name, module in tqdm(chosen, desc="reproduce", unit="stage"):
         marker = _stage_file(out, name)
-        result = None
-        if marker.exists() and not force:
-            try:
-                saved = json.loads(marker.read_text())
-                if saved.get("quick") == quick and saved.get("version") == __version__:
-                    result = saved["result"]
-                    tqdm.write(f"[{name}] finished earlier, re-used ({marker})")
-            except (json.JSONDecodeError, KeyError):
-                result = None
+        result = None if force else _finished(marker, quick, __version__)
+        if result is not None:
+            tqdm.write(f"[{name}] finished earlier, re-used ({marker})")
         if result is None:
             t0 = time.perf_counter()
             result = importlib.import_module(module).run(out, quick)
@@ -72,6 +80,17 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> 
             tqdm.write(f"[{name}] done in {result['wall_time_s']} s")
         summary["stages"][name] = result
         summary_path.write_text(json.dumps(summary, indent=2))
+    # stages not chosen this time but finished earlier in `out` stay in the summary
+    merged = {}
+    for n in names:
+        r = (
+            summary["stages"][n]
+            if n in chosen_names
+            else _finished(_stage_file(out, n), quick, __version__)
+        )
+        if r is not None:
+            merged[n] = r
+    summary["stages"] = merged
     summary_path.write_text(json.dumps(summary, indent=2))
     write_report(summary, out / "report.md")
     return summary
