@@ -118,6 +118,21 @@ def body_resistance(
     closed form `spheroid_resistance(body, fluid)`.
     """
     pts, e = body_points(body, n=n, eps_ratio=eps_ratio, gap=gap)
+    return _cached_resistance(
+        "body_resistance",
+        pts,
+        e,
+        eps,
+        fluid,
+        method,
+        cache and is_concrete((body, fluid, gap, eps)),
+        dict(body=body, fluid=fluid, n=n, eps=eps, eps_ratio=eps_ratio, gap=gap),
+    )
+
+
+def _cached_resistance(name, pts, e, eps, fluid, method, use_cache, key):
+    """6 x 6 resistance about the origin of `pts` (eps `e`, or the uniform override `eps`),
+    from the disk cache under `name` and `key` when `use_cache`."""
     if eps is not None:
         check_range("eps", eps, unit="m")
         e = jnp.full_like(e, eps)
@@ -125,10 +140,9 @@ def body_resistance(
     def compute():
         return {"R": _resistance(pts, e, fluid.viscosity, jnp.zeros(3), method)}
 
-    if not cache or not is_concrete((body, fluid, gap, eps)):
+    if not use_cache:
         return compute()["R"]
-    key = _key(body=body, fluid=fluid, n=n, eps=eps, eps_ratio=eps_ratio, gap=gap)
-    return jnp.asarray(cached_arrays("body_resistance", key, compute)["R"])
+    return jnp.asarray(cached_arrays(name, _key(**key), compute)["R"])
 
 
 def flagellum_resistance(
@@ -155,25 +169,24 @@ def flagellum_resistance(
     pts, e = flagellum_points(
         flagellum, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio, phase=phase
     )
-    if eps is not None:
-        check_range("eps", eps, unit="m")
-        e = jnp.full_like(e, eps)
-
-    def compute():
-        return {"R": _resistance(pts, e, fluid.viscosity, jnp.zeros(3), method)}
-
-    if not cache or not is_concrete((flagellum, fluid, eps, phase)):
-        return compute()["R"]
-    key = _key(
-        flagellum=flagellum,
-        fluid=fluid,
-        n_rings=n_rings,
-        n_per_ring=n_per_ring,
-        eps=eps,
-        eps_ratio=eps_ratio,
-        phase=phase,
+    return _cached_resistance(
+        "flagellum_resistance",
+        pts,
+        e,
+        eps,
+        fluid,
+        method,
+        cache and is_concrete((flagellum, fluid, eps, phase)),
+        dict(
+            flagellum=flagellum,
+            fluid=fluid,
+            n_rings=n_rings,
+            n_per_ring=n_per_ring,
+            eps=eps,
+            eps_ratio=eps_ratio,
+            phase=phase,
+        ),
     )
-    return jnp.asarray(cached_arrays("flagellum_resistance", key, compute)["R"])
 
 
 def check_separation(body, body_pts, body_eps, flag_pts, gap):
