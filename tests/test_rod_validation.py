@@ -279,3 +279,57 @@ def test_segment_coupling_vs_centreline():
     # measured: (a) is 37-60% more resistive than (b) at these discretizations (6 x 4 surface
     # points per segment, eps = half their spacing; centreline eps = 3a); asserted: within 2x
     assert np.all(rel < 1.0)
+
+
+@pytest.mark.slow
+def test_couplings_a_and_b_over_the_same_motion():
+    """Same rod (helix, N = 10), same base motion (precession: spin 100 Hz, cone 0.3 rad,
+    precession at spin/10), same window (half a revolution, from the rigid configuration),
+    coupling (a) (6 x 3 surface Stokeslets per segment) vs (b) (centreline, eps = 3a).
+
+    Measured (2 cores): |r - r0|_a / |r - r0|_b rises from 0.97 to 1.18 over the window and the
+    deformations differ by 10-21% (relative L2 over the nodes). Why: the deflection is set by
+    drag against bending stiffness, and (a)'s rigid resistance is 43-64% larger on the diagonal
+    (a different effective filament thickness: surface blobs of eps_s ~ 31 nm on the 16 nm
+    cylinder vs centreline blobs of 48 nm). Early on the deflection is set by how the base
+    reaction drags the rest of the rod (the non-local part of the mobility, similar in both);
+    the lowest bending mode relaxes in several revolutions, after which the ratio should
+    approach the resistance ratio (benchmarks/results_rod.md: a 3-revolution run). Asserted:
+    the same deformation pattern (cosine of the two node-deviation fields > 0.99 at the end;
+    measured 0.9997: the two differ mainly in magnitude) and 0.9 <= ratio <= the largest
+    diagonal resistance ratio at every save time.
+    """
+    rod = R.helix_rod(FL, 10)
+    ds = float(rod.ds)
+    cpb = R.CentrelineCoupling(viscosity=MU, eps=EPS)
+    cpa = R.SegmentCoupling(
+        viscosity=MU, radius=A, length=ds, eps=R.SegmentCoupling.default_eps(A, ds, 6, 3)
+    )
+    rev = 1e-2
+    om = 2 * np.pi / rev
+    base = R.PrecessingRotation(omega=om, cone_angle=0.3, precession_rate=om / 10)
+    ts = jnp.linspace(0.0, 0.5 * rev, 11)
+    st = R.initial_state(rod, base, 0.0)
+    diag = np.diag(R.rigid_resistance(cpa, st.x, st.q, st.x[0])) / np.diag(
+        R.rigid_resistance(cpb, st.x, st.q, st.x[0])
+    )
+    sols = {name: R.simulate(rod, cp, base, ts) for name, cp in (("a", cpa), ("b", cpb))}
+    rig = np.asarray(jax.vmap(lambda t: R.rigid_state(rod, base, t).x)(ts))
+    dev = {k: (np.asarray(s.x) - rig).reshape(len(ts), -1) for k, s in sols.items()}
+    da = np.asarray(R.endpoint_displacement(rod, base, sols["a"]))[1:]
+    db = np.asarray(R.endpoint_displacement(rod, base, sols["b"]))[1:]
+    ratio = da / db
+    shape = np.linalg.norm(dev["a"] - dev["b"], axis=1)[1:] / np.linalg.norm(dev["b"], axis=1)[1:]
+    cos = np.dot(dev["a"][-1], dev["b"][-1]) / (
+        np.linalg.norm(dev["a"][-1]) * np.linalg.norm(dev["b"][-1])
+    )
+    print(
+        f"\nrigid resistance diag (a)/(b): {np.round(diag, 3)}\n"
+        f"t / rev: {np.round(np.asarray(ts[1:]) / rev, 2)}\n"
+        f"|r - r0| (b) nm: {np.round(db * 1e9, 1)}\n|r - r0| (a) nm: {np.round(da * 1e9, 1)}\n"
+        f"ratio (a)/(b): {np.round(ratio, 3)}\nshape difference |dev_a - dev_b| / |dev_b|: "
+        f"{np.round(shape, 3)}; cosine at the end {cos:.4f}; steps a {int(sols['a'].num_steps)},"
+        f" b {int(sols['b'].num_steps)}"
+    )
+    assert cos > 0.99
+    assert np.all(ratio >= 0.9) and np.all(ratio <= diag.max())
