@@ -295,7 +295,7 @@ def test_couplings_a_and_b_over_the_same_motion():
     reaction drags the rest of the rod (the non-local part of the mobility, similar in both);
     the lowest bending mode relaxes in several revolutions, after which the ratio approaches
     the resistance ratio: a 3-revolution run (benchmarks/results_rod.md) gives 1.45-1.59 from
-    the second revolution on, shapes 45-60% apart. Asserted:
+    the second revolution on, shapes 45-61% apart. Asserted:
     the same deformation pattern (cosine of the two node-deviation fields > 0.99 at the end;
     measured 0.9997: the two differ mainly in magnitude) and 0.9 <= ratio <= the largest
     diagonal resistance ratio at every save time.
