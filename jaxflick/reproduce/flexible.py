@@ -4,10 +4,17 @@ For each k_H the rigid swimmer (`jaxflick.swim.simulate`, hook `LinearHook`, the
 stage's swimmer) runs through its transient; the flagellum's lab pose (attachment point
 `position`, orientation body_q * q) over the following window drives the base of the
 flexible rod (`jaxflick.rod`, centreline coupling (b)), started in the rigid configuration.
-The window is half a precession period (estimated from the azimuth of the flagellum axis about
-the body axis over the last revolutions); for orbits (k_H > k_H*, period ~ one revolution) the
-matching time is the half period of the slowest precessing case. Fig 4: |r - r0| at s = L at
-the end of the window. If `jaxflick.swim` cannot be used, the ANALYTIC precessing base motion
+Window (documented definition of the paper's "half of a precessional rotation"): the rod
+starts in the rigid configuration and runs for half a precession period, T_p / 2 = pi / |phi'|,
+phi' the azimuth rate of the flagellum axis about the body axis fitted over the last
+`FIT_REVS` revolutions before the window end (capped at `MAX_WINDOW_REVS` revolutions, and
+flagged when capped); for orbits (k_H > k_H*, no precession) the matching time is the half
+period of the slowest precessing case. The window ends at the end of the rigid transient or,
+where the (consistent-sense) rigid precession grows without bound, when its amplitude theta
+first reaches `THETA_REF_DEG` = 55 deg (the linearized hook of the rigid model holds only
+below ~55 deg, REFERENCES.md, so base motions beyond it are artefacts of the linearization),
+whichever comes first. Fig 4: |r - r0| at s = L at the window end.
+If `jaxflick.swim` cannot be used, the ANALYTIC precessing base motion
 `rod.PrecessingRotation` is used instead and the figure and summary say so.
 """
 
@@ -20,10 +27,19 @@ import numpy as np
 
 PAPER_KH_STAR = 0.552
 PAPER_MAX_ARCLENGTH = 2e-3
+THETA_REF_DEG = 55.0  # window end: rigid precession amplitude reaches this (see docstring)
+FIT_REVS = 20  # revolutions over which the precession rate is fitted
+MAX_WINDOW_REVS = 40.0  # full mode; quick mode caps at 1.5
 
 
-def swimmer_window(sw, k_h, n_transient, spr=64):
-    """Rigid-swimmer trajectory: (t, x_base (T,3), q_base (T,4), precession half period)."""
+def swimmer_window(sw, k_h, n_transient, spr=64, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS):
+    """Rigid-swimmer trajectory up to the window end (see module docstring).
+
+    **Returns:** (t (T,), x_base (T, 3), q_base (T, 4), precession half period (s), revolution
+    time (s), theta (T,) deg), truncated at the first sample with theta >= `theta_ref_deg`
+    (the whole transient if never reached); the half period is pi / |azimuth rate| fitted over
+    the `fit_revs` revolutions before that end (inf without precession).
+    """
     import jax.numpy as jnp
 
     from .. import swim
@@ -34,13 +50,16 @@ def swimmer_window(sw, k_h, n_transient, spr=64):
         raise RuntimeError(f"swim.simulate stopped early at k_H = {k_h}")
     t = np.asarray(tr.t)
     r = np.asarray(tr.r)
-    last = slice(len(t) - 4 * spr, len(t))
-    az = np.unwrap(np.arctan2(r[last, 2], r[last, 1]))
-    rate = abs(np.polyfit(t[last], az, 1)[0])
+    theta = np.degrees(np.asarray(tr.theta))
+    above = np.nonzero(theta >= theta_ref_deg)[0]
+    end = int(above[0]) + 1 if above.size else len(t)
+    fit = slice(max(0, end - int(fit_revs * spr)), end)
+    az = np.unwrap(np.arctan2(r[fit, 2], r[fit, 1]))
+    rate = abs(np.polyfit(t[fit], az, 1)[0])
     t_rev = float(tr.revolution_time)
     half = math.pi / rate if rate > 0 else math.inf
-    qlab = np.asarray(jnp.stack([qmul(a, b) for a, b in zip(tr.body_q, tr.q)]))
-    return t, np.asarray(tr.position), qlab, half, t_rev, np.degrees(np.asarray(tr.theta))
+    qlab = np.asarray(qmul(jnp.asarray(tr.body_q), jnp.asarray(tr.q)))  # one vectorized call
+    return t[:end], np.asarray(tr.position)[:end], qlab[:end], half, t_rev, theta[:end]
 
 
 def compute(quick: bool) -> dict:
@@ -52,7 +71,7 @@ def compute(quick: bool) -> dict:
     flag, fluid = params.Flagellum(), params.Fluid()
     n_seg = 10 if quick else 30
     ks = [0.6, 0.4] if quick else [0.8, 0.6, 0.55, 0.5, 0.4, 0.36]
-    max_revs = 1.5 if quick else 10.0
+    max_revs = 1.5 if quick else MAX_WINDOW_REVS
     n_transient = 30.0 if quick else 200.0
     rod = R.helix_rod(flag, n_seg)
     eps = 3 * float(flag.filament_radius)
@@ -87,11 +106,21 @@ def compute(quick: bool) -> dict:
                     t_rev=t_rev,
                     precessing=precessing,
                     theta_max=float(theta[-64 * 4 :].max()),
+                    theta_ref_reached=bool(theta[-1] >= THETA_REF_DEG),
                 )
             )
         else:
             t_rev = 1e-2
-            results.append(dict(k=k, half=5 * t_rev, t_rev=t_rev, precessing=True, theta_max=30.0))
+            results.append(
+                dict(
+                    k=k,
+                    half=5 * t_rev,
+                    t_rev=t_rev,
+                    precessing=True,
+                    theta_max=30.0,
+                    theta_ref_reached=False,
+                )
+            )
     halves = [r["half"] for r in results if r["precessing"]]
     match = max(halves) if halves else 2 * results[0]["t_rev"]
     out = []
@@ -99,6 +128,8 @@ def compute(quick: bool) -> dict:
         dur = min(r["half"] if r["precessing"] else match, max_revs * r["t_rev"])
         if windows:
             t = r["t"]
+            # the window (plus a 2-revolution margin) must lie inside the rigid trajectory
+            dur = min(dur, t[-1] - t[0] - 2 * r["t_rev"])
             i0 = int(np.searchsorted(t, t[-1] - dur - 2 * r["t_rev"]))
             i0 = max(0, min(i0, len(t) - 8))
             base = R.BaseMotion(t[i0:] - t[i0], r["xb"][i0:], r["qb"][i0:])
@@ -121,6 +152,10 @@ def compute(quick: bool) -> dict:
                 truncated=bool(dur < (r["half"] if r["precessing"] else match)),
                 precessing=bool(r["precessing"]),
                 theta_max_deg=r["theta_max"],
+                theta_ref_reached=r["theta_ref_reached"],
+                half_period_revs=(
+                    float(r["half"] / r["t_rev"]) if math.isfinite(r["half"]) else None
+                ),
                 displacement=float(disp[-1]),
                 disp_t=disp,
                 ts=np.asarray(ts),
@@ -177,6 +212,18 @@ def run(out: Path, quick: bool) -> dict:
         "window_revolutions": {f"{c['k']:.2f}": c["duration_revs"] for c in cases},
         "precessing": {f"{c['k']:.2f}": c["precessing"] for c in cases},
         "window_truncated": {f"{c['k']:.2f}": c["truncated"] for c in cases},
+        "half_precession_period_revolutions": {
+            f"{c['k']:.2f}": c["half_period_revs"] for c in cases
+        },
+        "window_end_theta_deg": {f"{c['k']:.2f}": c["theta_max_deg"] for c in cases},
+        "window_end_at_theta_ref": {f"{c['k']:.2f}": c["theta_ref_reached"] for c in cases},
+        "window_definition": (
+            "rod from the rigid configuration over half a precession period (azimuth rate "
+            f"fitted over {FIT_REVS} revolutions; capped at {MAX_WINDOW_REVS:g} revolutions in "
+            "full mode, 1.5 in quick); orbits: the slowest precessing case's half period; the "
+            f"window ends where the rigid amplitude first reaches {THETA_REF_DEG:g} deg, else "
+            "at the end of the rigid transient"
+        ),
         "max_arclength_change": {
             "ours": float(max(arc)),
             "paper": PAPER_MAX_ARCLENGTH,
