@@ -28,18 +28,32 @@ rigid swimmer (regularized Stokeslets, 200-revolution transient), then the flexi
 
 from __future__ import annotations
 
-import argparse
 import os
-import time
 
-import jax
-import jax.numpy as jnp
-import numpy as np
+# Single-threaded LAPACK/BLAS (OpenBLAS, used by the LU of every ROS2 step): on a loaded shared
+# machine its 2-thread synchronization made one LU of a 147 x 147 matrix take 0.13 s instead of
+# 0.3 ms (measured at load ~6 on 2 cores). Set before numpy/jax load; override from outside.
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
 
-import jaxflick  # noqa: F401
-from jaxflick import rod as R
-from jaxflick.params import Flagellum
-from jaxflick.rod._dynamics import UM, _apply_base, _rhs, _to_body, _to_lab, initial_state
+import argparse  # noqa: E402
+import time  # noqa: E402
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import numpy as np  # noqa: E402
+
+import jaxflick  # noqa: F401, E402
+from jaxflick import rod as R  # noqa: E402
+from jaxflick.params import Flagellum  # noqa: E402
+from jaxflick.rod._dynamics import (  # noqa: E402
+    UM,
+    _apply_base,
+    _rhs,
+    _to_body,
+    _to_lab,
+    initial_state,
+)
 
 REV = 1e-2
 OMEGA = 2 * np.pi / REV
@@ -171,8 +185,9 @@ def calibrate_a(n=10, revs=0.25):
     return dict(n=n, measured_per_rev=run / revs, estimate_per_rev=est, mobility_s=tm)
 
 
-def fig4_run(k_h=0.5, n_seg=30, max_revs=10.0):
+def fig4_run(k_h=0.5, n_seg=30):
     """One Fig 4 run as the `flexible` stage does it (full mode), timed by parts."""
+    from jaxflick.reproduce.flexible import MAX_WINDOW_REVS as max_revs
     from jaxflick.reproduce.flexible import swimmer_window
     from jaxflick.reproduce.stability import build_swimmer
 
@@ -214,7 +229,8 @@ def main():
     p.add_argument("--fig4-kh", type=float, default=0.5, help="k_H of the Fig 4 run")
     args = p.parse_args()
     sizes = args.sizes or ((10, 20) if args.quick else (50, 100, 200))
-    print(f"# load average at start: {os.getloadavg()}", flush=True)
+    blas = {v: os.environ[v] for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
+    print(f"# load average at start: {os.getloadavg()}; {blas}", flush=True)
     print(
         "| N | compile (s) | ROS2 (b) per revolution (s) | steps/rev | Euler dt (s) | Euler per "
         "rev (s, est.) | speed-up | mobility NumPy/JAX | (a) mobility (s) | (a) per rev (s, "
