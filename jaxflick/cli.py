@@ -14,6 +14,7 @@ _COMMANDS = (
     "jaxflick.commands.fit",
     "jaxflick.commands.stability",
     "jaxflick.commands.flex",
+    "jaxflick.commands.flick",
 )
 
 

@@ -4,6 +4,9 @@ Figures are built with `matplotlib.figure.Figure` (never pyplot), so no backend 
 state is touched; save with `fig.savefig(path)`.
 """
 
+from ._flick import fig_flick_deflection as fig_flick_deflection
+from ._flick import fig_flick_reorientation as fig_flick_reorientation
+from ._flick import fig_flick_trajectory as fig_flick_trajectory
 from ._hook import fig2_hook_shape as fig2_hook_shape
 from ._hook import fig6_linear_response as fig6_linear_response
 from ._hook import fig7_force_effect as fig7_force_effect

@@ -42,14 +42,22 @@ from ._quat import nlerp, qbetween, qdot_from_omega, qmat, qmul, qnormalize
 _CYC = ((1, 2), (2, 0), (0, 1))  # kappa_i uses (d^j, d^l) with (i, j, l) cyclic, 0-based
 
 
+def _per_segment(ds):
+    """ds as (N, 1) (per-segment rest lengths) or (1,) (uniform), for broadcasting."""
+    ds = jnp.asarray(ds)
+    return ds.reshape(ds.shape + (1,))
+
+
 def _strains(x, q, ds):
-    """(sigma (N, 3), kappa (N, 3)) at half points, for nodes x (N+1, 3) m, q (N+1, 4)."""
+    """(sigma (N, 3), kappa (N, 3)) at half points, for nodes x (N+1, 3) m, q (N+1, 4);
+    `ds` scalar or (N,) rest segment lengths."""
     qh = nlerp(q[:-1], q[1:], 0.5)
     dh = qmat(qh)  # (N, 3, 3), columns d1 d2 d3
     dn = qmat(q)
-    dx = (x[1:] - x[:-1]) / ds
+    dsv = _per_segment(ds)
+    dx = (x[1:] - x[:-1]) / dsv
     sigma = jnp.einsum("nji,nj->ni", dh, dx)
-    dd = (dn[1:] - dn[:-1]) / ds  # (N, 3, 3): columns (d^j_{k+1} - d^j_k)/ds
+    dd = (dn[1:] - dn[:-1]) / dsv[..., None]  # (N, 3, 3): columns (d^j_{k+1} - d^j_k)/ds
     kappa = jnp.stack([jnp.einsum("nc,nc->n", dd[:, :, j], dh[:, :, l]) for j, l in _CYC], axis=-1)
     return sigma, kappa, dh
 
@@ -58,9 +66,11 @@ class Rod(eqx.Module):
     """Stiffnesses and stress-free reference of a discrete Kirchhoff rod (SI units).
 
     Fields: `EI`, `GJ` (N m^2), `EA`, `GA` (N), `radius` (filament radius, m), `ds` (rest
-    node spacing L/N, m), `x_ref` (N+1, 3) and `q_ref` (N+1, 4) the reference (stress-free)
-    nodes and frames in the flagellum's body frame with x_ref[0] = 0, `sigma0`, `omega0`
-    (N, 3) the intrinsic strains and curvatures. Build with `helix_rod` or `rod_from_shape`.
+    node spacing L/N, m), each a scalar or an (N,) array per segment (a rod of several parts,
+    e.g. hook + flagellum in `jaxflick.flick`), `x_ref` (N+1, 3) and `q_ref` (N+1, 4) the
+    reference (stress-free) nodes and frames in the flagellum's body frame with x_ref[0] = 0,
+    `sigma0`, `omega0` (N, 3) the intrinsic strains and curvatures. Build with `helix_rod`
+    or `rod_from_shape`.
     """
 
     EI: jnp.ndarray = eqx.field(converter=jnp.asarray)
@@ -87,20 +97,16 @@ class Rod(eqx.Module):
     def energy(self, x, q):
         """Elastic energy (J) of nodes x (N+1, 3) m and frames q (N+1, 4)."""
         sigma, kappa, _ = _strains(x, q, self.ds)
-        b = jnp.stack([self.GA, self.GA, self.EA])
-        a = jnp.stack([self.EI, self.EI, self.GJ])
-        ds_ = self.ds
-        return (
-            0.5
-            * ds_
-            * (jnp.sum(b * (sigma - self.sigma0) ** 2) + jnp.sum(a * (kappa - self.omega0) ** 2))
-        )
+        b = jnp.stack([self.GA, self.GA, self.EA], axis=-1)
+        a = jnp.stack([self.EI, self.EI, self.GJ], axis=-1)
+        dens = b * (sigma - self.sigma0) ** 2 + a * (kappa - self.omega0) ** 2
+        return 0.5 * jnp.sum(_per_segment(self.ds) * dens)
 
     def resultants(self, x, q):
         """Force F and moment M at the half points, (N, 3) each, in the lab frame (Eqs 11-12)."""
         sigma, kappa, dh = _strains(x, q, self.ds)
-        b = jnp.stack([self.GA, self.GA, self.EA])
-        a = jnp.stack([self.EI, self.EI, self.GJ])
+        b = jnp.stack([self.GA, self.GA, self.EA], axis=-1)
+        a = jnp.stack([self.EI, self.EI, self.GJ], axis=-1)
         f = jnp.einsum("nci,ni->nc", dh, b * (sigma - self.sigma0))
         m = jnp.einsum("nci,ni->nc", dh, a * (kappa - self.omega0))
         return f, m
@@ -131,13 +137,14 @@ def _frames_by_transport(tangents):
     return jnp.concatenate([q0[None], qs], axis=0)
 
 
-def rod_from_shape(points, tangents, *, EI, GJ, EA, GA, radius, length=None, frames=None):
+def rod_from_shape(points, tangents, *, EI, GJ, EA, GA, radius, length=None, frames=None, ds=None):
     """A stress-free `Rod` whose reference shape is the node set `points` (N+1, 3), m.
 
-    **Arguments:** `points` (N+1, 3) nodes uniform in arclength from the base, `tangents`
-    (N+1, 3) unit tangents (frames are parallel transported along them unless `frames`
-    (N+1, 4) quaternions are given), stiffnesses (Table I units), `radius` (m), `length`
-    (contour length; default the polygon length).
+    **Arguments:** `points` (N+1, 3) nodes from the base, uniform in arclength unless `ds` is
+    given, `tangents` (N+1, 3) unit tangents (frames are parallel transported along them
+    unless `frames` (N+1, 4) quaternions are given), stiffnesses (Table I units; scalars or
+    (N,) per segment), `radius` (m), `length` (contour length; default the polygon length),
+    `ds` ((N,) rest segment lengths, m; default uniform length / N).
     **Returns:** `Rod` with x_ref = points - points[0].
     """
     points = jnp.asarray(points, dtype=jnp.float64)
@@ -153,9 +160,19 @@ def rod_from_shape(points, tangents, *, EI, GJ, EA, GA, radius, length=None, fra
     tangents = tangents / jnp.linalg.norm(tangents, axis=1, keepdims=True)
     q = _frames_by_transport(tangents) if frames is None else qnormalize(jnp.asarray(frames))
     x = points - points[0]
-    if length is None:
-        length = jnp.sum(jnp.linalg.norm(x[1:] - x[:-1], axis=1))
-    ds = jnp.asarray(length) / (n1 - 1)
+    if ds is None:
+        if length is None:
+            length = jnp.sum(jnp.linalg.norm(x[1:] - x[:-1], axis=1))
+        ds = jnp.asarray(length) / (n1 - 1)
+    else:
+        ds = jnp.asarray(ds, dtype=jnp.float64)
+        check_shape("ds", ds, (n1 - 1,))
+        check_range("ds", ds, low=0.0, unit="m")
+    for name, v in (("EI", EI), ("GJ", GJ), ("EA", EA), ("GA", GA), ("radius", radius)):
+        if np.ndim(v) not in (0, 1) or (np.ndim(v) == 1 and np.shape(v)[0] != n1 - 1):
+            raise ValueError(
+                f"{name} has shape {np.shape(v)}; expected a scalar or ({n1 - 1},) per segment"
+            )
     sigma0, omega0, _ = _strains(x, q, ds)
     return Rod(
         EI=EI,

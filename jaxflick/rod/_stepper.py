@@ -43,13 +43,17 @@ def ros2_solve(
     project=None,
     loop="while",
     jac=None,
+    derivs=None,
 ):
     """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
 
     **Arguments:** `fun(t, y) -> (n,)`, `t0`, `y0` (n,), `ts` (T,) with ts[0] >= t0, `rtol`,
     `atol` (scalars or (n,)), `dt0` first trial step, `dt_max`, `max_steps` (attempts),
-    `project(y) -> y`, `loop` ("while" or "scan"), `jac(t, y) -> (n, n)` (default jacfwd).
-    **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps).
+    `project(y) -> y`, `loop` ("while" or "scan"), `jac(t, y) -> (n, n)` (default jacfwd),
+    `derivs(t, y) -> (f, df/dt, J)` (replaces fun's jvp + `jac` at the start of a step, for
+    right-hand sides whose f and J share expensive work; see `jaxflick.flick`).
+    **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps,
+    h_next (the step the controller proposes next, to continue a run)).
     """
     ts = jnp.asarray(ts, dtype=jnp.float64)
     n = y0.shape[0]
@@ -58,9 +62,12 @@ def ros2_solve(
         jac = lambda t, y: jax.jacfwd(fun, argnums=1)(t, y)  # noqa: E731
     proj = (lambda y: y) if project is None else project
 
-    def derivs(t, y):
+    def default_derivs(t, y):
         f0, ft = jax.jvp(lambda tt: fun(tt, y), (t,), (jnp.ones_like(t),))
         return f0, ft, jac(t, y)
+
+    if derivs is None:
+        derivs = default_derivs
 
     def attempt(t, y, h, f0, ft, jm):
         lu = jsl.lu_factor(eye - GAMMA * h * jm)
@@ -156,5 +163,6 @@ def ros2_solve(
         dt_min=out["hmin"],
         dt_max=out["hmax"],
         hit_max_steps=~done(out),
+        h_next=out["h"],
     )
     return out["ys"], stats

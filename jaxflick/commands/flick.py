@@ -1,0 +1,117 @@
+"""`jaxflick flick`: simulate one flick with the coupled body + flexible hook + flagellum."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def register(subparsers):
+    p = subparsers.add_parser(
+        "flick",
+        help="simulate a forward run / flick: free body, flexible hook and flagellum",
+        description=(
+            "Simulate the coupled swimmer (rigid ellipsoidal body with surface Stokeslets, "
+            "hook as a Kirchhoff rod, flexible flagellum, full hydrodynamic interaction, "
+            "force- and torque-free, constant motor torque) from a slightly tilted hook, and "
+            "report the flagellum deflection and the cell's reorientation. Below the critical "
+            "k_H the hook deflection grows into a flick. Results are cached on disk."
+        ),
+    )
+    p.add_argument("--k-h", type=float, required=True, help="k_H = EI/(M_M L_H), in (0, 100)")
+    p.add_argument(
+        "--wound-k-h",
+        type=float,
+        default=None,
+        help="stiffen the hook toward this k_H (winding, EI_u -> EI_w); default: constant",
+    )
+    p.add_argument("--t-wind", type=float, default=0.0, help="winding starts at (s; 0)")
+    p.add_argument("--tau", type=float, default=5e-3, help="winding time constant (s; 5e-3)")
+    p.add_argument("--duration", type=float, default=10e-3, help="simulated time (s; 10e-3)")
+    p.add_argument("--frames", type=int, default=41, help="saved states (>= 3; 41)")
+    p.add_argument(
+        "--motor-torque", type=float, default=2000e-21, help="motor torque (N m; 2000e-21)"
+    )
+    p.add_argument("--body-length", type=float, default=None, help="body length (m; Table I)")
+    p.add_argument("--body-width", type=float, default=None, help="body width (m; Table I)")
+    p.add_argument(
+        "--resolution",
+        choices=("quick", "default", "fine"),
+        default="default",
+        help="(hook, flagellum, body) points: quick 10/12/100, default 10/30/200, fine 20/40/400",
+    )
+    p.add_argument("--movie", type=Path, default=None, help="write an animation (.gif/.mp4)")
+    p.add_argument("--json", type=Path, default=None, help="write the time series as JSON")
+    p.add_argument("--no-cache", action="store_true", help="recompute even if cached")
+    p.set_defaults(func=_main)
+
+
+def _main(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ..flick import run_flick
+    from ..params import CellBody
+
+    if args.frames < 3:
+        raise ValueError(f"--frames = {args.frames} invalid; must be >= 3")
+    if args.movie is not None and args.movie.suffix not in (".gif", ".mp4"):
+        raise ValueError(f"--movie = {args.movie} invalid; the suffix must be .gif or .mp4")
+    body = CellBody()
+    if args.body_length is not None or args.body_width is not None:
+        body = CellBody(
+            length=body.length if args.body_length is None else args.body_length,
+            width=body.width if args.body_width is None else args.body_width,
+        )
+    r = run_flick(
+        args.k_h,
+        duration=args.duration,
+        n_save=args.frames,
+        motor_torque=args.motor_torque,
+        wound_k_h=args.wound_k_h,
+        t_wind=args.t_wind,
+        tau=args.tau,
+        body=body,
+        resolution=args.resolution,
+        progress=True,
+        cache=not args.no_cache,
+    )
+    fa, ro = r["flagellum_angle"], r["reorientation"]
+    print(
+        f"k_H = {args.k_h}: max flagellum deflection {np.max(fa):.1f} deg "
+        f"(hook {np.max(r['hook_angle']):.1f} deg), cell reorientation {ro[-1]:.1f} deg after "
+        f"{1e3 * args.duration:.2f} ms; flick (>= 60 deg): {'yes' if np.max(fa) >= 60 else 'no'}"
+        f"; {r['num_steps']} steps, {r['wall_time']:.0f} s"
+    )
+    if args.json is not None:
+        args.json.write_text(
+            json.dumps(
+                {
+                    "k_h": args.k_h,
+                    "t_s": r["ts"].tolist(),
+                    "flagellum_deflection_deg": fa.tolist(),
+                    "hook_deflection_deg": r["hook_angle"].tolist(),
+                    "reorientation_deg": ro.tolist(),
+                    "body_centre_m": r["centre"].tolist(),
+                },
+                indent=1,
+            )
+        )
+        print(f"wrote {args.json}")
+    if args.movie is not None:
+        from ..plots._flick import write_flick_movie
+
+        m = r["model"]
+        write_flick_movie(
+            args.movie,
+            r["ts"],
+            r["rod_x"],
+            r["centre"],
+            r["axis"],
+            m.body.a,
+            m.body.b,
+            n_hook=m.n_hook,
+            title=f"k_H = {args.k_h}",
+        )
+        print(f"wrote {args.movie}")
+    return 0

@@ -1,0 +1,62 @@
+"""Beyond the paper: the flick itself (paper §IV's open problem).
+
+A rigid ellipsoidal cell body (surface regularized Stokeslets), a flexible hook (a Kirchhoff
+rod of `n_hook` segments, EI possibly changing in time) and the flexible flagellum (the rod
+of `jaxflick.rod`), all hydrodynamically coupled; the motor torque acts between the body and
+the hook base; the whole swimmer is force- and torque-free.
+
+Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
+`ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
+`instantaneous`, `rigid_swimmer`; diagnostics `deflection`, `trajectory`, `reorientation`,
+`balance_residual`, `growth_rate`; `run_flick` (one cached run end to end).
+"""
+
+from ._analysis import balance_residual as balance_residual
+from ._analysis import deflection as deflection
+from ._analysis import growth_rate as growth_rate
+from ._analysis import reorientation as reorientation
+from ._analysis import trajectory as trajectory
+from ._dynamics import FlickSolution as FlickSolution
+from ._dynamics import body_forces as body_forces
+from ._dynamics import initial_state as initial_state
+from ._dynamics import instantaneous as instantaneous
+from ._dynamics import lab_rod as lab_rod
+from ._dynamics import rigid_swimmer as rigid_swimmer
+from ._dynamics import simulate as simulate
+from ._dynamics import unpack as unpack
+from ._model import FlickSwimmer as FlickSwimmer
+from ._model import flick_swimmer as flick_swimmer
+from ._model import full_mobility as full_mobility
+from ._model import hydro_matrices as hydro_matrices
+from ._model import swimmer_rod as swimmer_rod
+from ._run import RESOLUTIONS as RESOLUTIONS
+from ._run import run_flick as run_flick
+from ._stiffness import AbstractHookStiffness as AbstractHookStiffness
+from ._stiffness import ConstantStiffness as ConstantStiffness
+from ._stiffness import WindingStiffness as WindingStiffness
+
+__all__ = [
+    "RESOLUTIONS",
+    "FlickSolution",
+    "FlickSwimmer",
+    "AbstractHookStiffness",
+    "ConstantStiffness",
+    "WindingStiffness",
+    "balance_residual",
+    "body_forces",
+    "deflection",
+    "growth_rate",
+    "reorientation",
+    "run_flick",
+    "trajectory",
+    "flick_swimmer",
+    "full_mobility",
+    "hydro_matrices",
+    "initial_state",
+    "instantaneous",
+    "lab_rod",
+    "rigid_swimmer",
+    "simulate",
+    "swimmer_rod",
+    "unpack",
+]

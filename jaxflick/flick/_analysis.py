@@ -1,0 +1,99 @@
+"""What a flick run shows: deflection angles, trajectory, reorientation, balance, growth rate.
+
+Angles (degrees), in body axes: `hook` = angle between the body axis (+x) and the tangent d3
+at the hook's end (the paper's hook deflection theta, Fig 2); `flagellum` = angle between the
+body axis and the flagellum's chord (hook end -> tip), less its value in the reference shape
+(the chord of the tapered helix is not exactly on the axis). Reorientation: angle between the
+body axis at ts[0] and at each saved time, in the lab.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ..rod._quat import qmat
+from ._dynamics import FlickSolution, body_forces, instantaneous, lab_rod, unpack
+from ._model import FlickSwimmer
+
+__all__ = ["deflection", "trajectory", "reorientation", "balance_residual", "growth_rate"]
+
+
+def _angle(u, v):
+    c = np.sum(u * v, axis=-1) / (np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1))
+    return np.degrees(np.arccos(np.clip(c, -1.0, 1.0)))
+
+
+def _body_rod(model, v):
+    from ._dynamics import body_frame_rod
+
+    _, _, psi, y, p = unpack(model, v)
+    return body_frame_rod(model, psi, y, p)
+
+
+def deflection(model: FlickSwimmer, sol: FlickSolution):
+    """(hook angle (T,), flagellum angle (T,)) in degrees (module doc)."""
+    nh = model.n_hook
+    xs, qs = jax.vmap(lambda v: _body_rod(model, v))(jnp.asarray(sol.ys))
+    xs, qs = np.asarray(xs), np.asarray(qs)
+    d3 = np.asarray(qmat(jnp.asarray(qs[:, nh])))[..., :, 2]
+    ex = np.array([1.0, 0.0, 0.0])
+    hook = _angle(d3, ex[None])
+    xr = np.asarray(model.rod.x_ref)
+    ref = _angle((xr[-1] - xr[nh])[None], ex[None])[0]
+    flag = _angle(xs[:, -1] - xs[:, nh], ex[None]) - ref
+    return hook, np.maximum(flag, 0.0)
+
+
+def trajectory(model: FlickSwimmer, sol: FlickSolution):
+    """Lab positions (T, 3) m of the body centre, body axes (T, 3) and the rod (T, N+1, 3)."""
+    out = jax.vmap(lambda v: lab_rod(model, v))(jnp.asarray(sol.ys))
+    rod_x, _, xo, qb = (np.asarray(a) for a in out)
+    axis = np.asarray(qmat(jnp.asarray(qb)))[..., :, 0]
+    centre = xo - (float(model.body.a) + float(model.gap)) * axis
+    return centre, axis, rod_x
+
+
+def reorientation(model: FlickSwimmer, sol: FlickSolution):
+    """Angle (T,) in degrees between the body axis at ts[0] and at each saved time."""
+    _, axis, _ = trajectory(model, sol)
+    return _angle(axis, axis[:1])
+
+
+def balance_residual(model: FlickSwimmer, t, v):
+    """Total force and torque on the fluid (body + rod) relative to their scales (2,).
+
+    Scales: the magnitudes of the body's total force and of the motor torque. Both must
+    vanish for the free swimmer (the equations impose it; this recomputes it from the
+    body point forces and the rod loads independently of the solve).
+    """
+    st = instantaneous(model, t, jnp.asarray(v))
+    f = body_forces(model, st["x"], st["xi"], st["loads"])
+    pts = model.body_points
+    lo = st["loads"]
+    force = jnp.sum(f, 0) + jnp.sum(lo[:, :3], 0)
+    torque = (
+        jnp.sum(jnp.cross(pts, f), 0)
+        + jnp.sum(lo[:, 3:], 0)
+        + jnp.sum(jnp.cross(st["x"], lo[:, :3]), 0)
+    )
+    fscale = jnp.linalg.norm(jnp.sum(jnp.abs(f), 0))
+    return np.array(
+        [
+            float(jnp.linalg.norm(force) / fscale),
+            float(jnp.linalg.norm(torque) / jnp.abs(model.motor_torque)),
+        ]
+    )
+
+
+def growth_rate(ts, angle, *, floor_deg: float = 0.0, ceiling_deg: float = 60.0):
+    """Exponential growth rate (1/s) of a deflection angle: slope of log(angle) against t,
+    least squares over the samples with floor < angle < ceiling (the linear regime)."""
+    ts, angle = np.asarray(ts, float), np.asarray(angle, float)
+    keep = (angle > floor_deg) & (angle < ceiling_deg)
+    if keep.sum() < 3:
+        raise ValueError(
+            f"growth_rate: only {int(keep.sum())} samples in ({floor_deg}, {ceiling_deg}) deg"
+        )
+    return float(np.polyfit(ts[keep], np.log(angle[keep]), 1)[0])

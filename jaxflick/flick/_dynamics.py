@@ -1,0 +1,379 @@
+"""Dynamics of the coupled swimmer: force- and torque-free, motor torque between body and hook.
+
+State (flat y): body pose (x_o (3) lab position of the hook base in micrometres, q_b (4) body
+orientation), motor angle psi (rad, hook base relative to the body about the body's x axis),
+and rod nodes 1..N in the *motor frame* (body rotated by psi about x): positions Y_k
+(micrometres) and frames p_k. Node 0, the hook base, is the body-frame origin with frame
+q_x(psi) q_ref[0] (a joint that turns only about the body axis). A stiff rod on its steady
+orbit is then a near fixed point, so the step size is set by the deformation, not the spin.
+
+At each instant, in body axes (`_model` module doc), with L_e the elastic loads of the rod
+(node 0's slot zero) and l_0 the unknown total load of node 0 on the fluid, 13 unknowns z =
+(xi = (U, W), l_0, psi_dot) solve 13 linear equations:
+  force- and torque-free swimmer:  R_b xi + (P^T - G^T)(L_e + E_0 l_0) = 0      (6)
+  node 0 moves with the joint:    G_0 xi + M_eff[0, :](L_e + E_0 l_0) = xi + psi_dot e_w   (6)
+  motor torque on the hook base:  e_w . l_0 - e_w . m_0^elastic = T_motor      (1)
+with e_w = (0, 0, 0, 1, 0, 0). Then [u; w] = G xi + M_eff L for all nodes.
+Time stepping: the ROS2 W-method of `jaxflick.rod._stepper` with the hydrodynamic matrices
+frozen in the Jacobian (one evaluation of the matrices per f evaluation).
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .._validate import check_range
+from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmat, qmul, qnormalize, qrotate
+from ..rod._stepper import ros2_solve
+from ..stokes._kernels import cross_matrix
+from ..stokes._resistance import rigid_modes
+from ._model import FlickSwimmer, _rod_body, full_mobility, hydro_matrices, sub_points
+
+__all__ = [
+    "FlickSolution",
+    "initial_state",
+    "unpack",
+    "body_frame_rod",
+    "instantaneous",
+    "rigid_swimmer",
+    "simulate",
+]
+
+UM = 1e-6
+EX = jnp.array([1.0, 0.0, 0.0])
+
+
+def _sizes(model):
+    return model.n_nodes - 1
+
+
+def pack(xo, qb, psi, y, p):
+    return jnp.concatenate([xo / UM, qb, jnp.atleast_1d(psi), (y / UM).reshape(-1), p.reshape(-1)])
+
+
+def unpack(model: FlickSwimmer, v):
+    """(x_o (3) m, q_b (4), psi, Y (N, 3) m, p (N, 4)) from the flat state."""
+    n = _sizes(model)
+    xo = v[:3] * UM
+    qb = qnormalize(v[3:7])
+    psi = v[7]
+    y = v[8 : 8 + 3 * n].reshape(n, 3) * UM
+    p = qnormalize(v[8 + 3 * n :].reshape(n, 4))
+    return xo, qb, psi, y, p
+
+
+def body_frame_rod(model: FlickSwimmer, psi, y, p):
+    """Rod nodes (N+1, 3) and frames (N+1, 4) in body axes, node 0 the joint."""
+    qpsi = qaxisangle(EX, psi)
+    x = jnp.concatenate([jnp.zeros((1, 3)), qrotate(qpsi[None], y)])
+    q0 = qmul(qpsi, model.rod.q_ref[0])
+    q = jnp.concatenate([q0[None], qmul(jnp.broadcast_to(qpsi, p.shape), p)])
+    return x, q
+
+
+def initial_state(model: FlickSwimmer, tilt=0.0, azimuth=0.0, *, pretwist: bool = True):
+    """Flat initial state: hook bent into a circular arc turning its end tangent by `tilt`
+    (rad, in the plane of the body axis and (0, cos azimuth, sin azimuth)), the flagellum
+    carried rigidly by the hook end; body at the origin, identity orientation, psi = 0.
+
+    `pretwist`: the hook carries the static twist of the motor torque, T s / GJ at arclength
+    s, so the motor torque is transmitted to the flagellum from the start (no twist shock).
+    The tilt is the seed of the hook deflection (as the initial tilt of the stroboscopic
+    map, paper Fig 3); the bent hook is not in equilibrium and relaxes or grows.
+    """
+    check_range("tilt", abs(float(tilt)), low=0.0, low_inclusive=True, high=np.pi / 2)
+    rod = model.rod
+    nh = model.n_hook
+    xr = np.asarray(rod.x_ref)
+    qr = jnp.asarray(rod.q_ref)
+    ds_h = np.asarray(rod.ds)[:nh]
+    lh = float(np.sum(ds_h))
+    s = np.concatenate([[0.0], np.cumsum(ds_h)])
+    gj = float(model.hook_twist_ratio * model.hook_stiffness.initial())
+    twist = -float(model.motor_torque) * s / gj if pretwist else 0.0 * s
+    nvec = np.array([0.0, np.cos(azimuth), np.sin(azimuth)])
+    axis = jnp.asarray(np.cross([1.0, 0.0, 0.0], nvec))
+    kap = float(tilt) / lh
+    if kap == 0.0:
+        hx = xr[: nh + 1]
+    else:
+        hx = (np.sin(kap * s) / kap)[:, None] * [1.0, 0, 0] + ((1 - np.cos(kap * s)) / kap)[
+            :, None
+        ] * nvec
+    ex = jnp.asarray([1.0, 0.0, 0.0])
+
+    def hook_frame(a, tw, q):
+        return qmul(qaxisangle(axis, a), qmul(qaxisangle(ex, tw), q))
+
+    q_hook = jax.vmap(hook_frame)(jnp.asarray(kap * s), jnp.asarray(twist), qr[: nh + 1])
+    qt = qmul(qaxisangle(axis, jnp.asarray(float(tilt))), qaxisangle(ex, jnp.asarray(twist[-1])))
+    rest = qrotate(qt[None], jnp.asarray(xr[nh + 1 :] - xr[nh])) + jnp.asarray(hx[nh])
+    x = jnp.concatenate([jnp.asarray(hx), rest])
+    q = jnp.concatenate([q_hook, qmul(jnp.broadcast_to(qt, qr[nh + 1 :].shape), qr[nh + 1 :])])
+    return pack(jnp.zeros(3), jnp.array([1.0, 0, 0, 0]), 0.0, x[1:], q[1:])
+
+
+def _solve_joint(model, mats, g, m, t_motor):
+    """The 13 x 13 system of the module doc: (xi, l_0, psi_dot) and all node loads L."""
+    le = jnp.concatenate([g, m], 1).at[0].set(0.0).reshape(-1)
+    e_w = jnp.zeros(6).at[3].set(1.0)
+    pg = mats.p_t - mats.g.T  # (6, 6n)
+    a = jnp.zeros((13, 13))
+    a = a.at[:6, :6].set(mats.r_body)
+    a = a.at[:6, 6:12].set(pg[:, :6])
+    a = a.at[6:12, :6].set(mats.g[:6] - jnp.eye(6))
+    a = a.at[6:12, 6:12].set(mats.m_eff[:6, :6])
+    a = a.at[6:12, 12].set(-e_w)
+    a = a.at[12, 6:12].set(e_w)
+    b = jnp.concatenate([-pg @ le, -mats.m_eff[:6] @ le, jnp.atleast_1d(t_motor + m[0, 0])])
+    z = jnp.linalg.solve(a, b)
+    xi, l0, psidot = z[:6], z[6:12], z[12]
+    loads = le.at[:6].set(l0)
+    return xi, psidot, loads
+
+
+def instantaneous(model: FlickSwimmer, t, v, mats=None):
+    """Everything at one instant, body axes: dict with `xi` (U (3) m/s, W (3) rad/s of the
+    body), `psi_dot` (rad/s), `loads` (N+1, 6) rod loads on the fluid (node 0 includes the
+    joint), `elastic` (N+1, 6), `velocities` (N+1, 6), `body_forces` (n_b, 3), `x`, `q`."""
+    _, _, psi, y, p = unpack(model, v)
+    x, q = body_frame_rod(model, psi, y, p)
+    mats = hydro_matrices(model, x) if mats is None else mats
+    g, m = model.rod_at(t).loads(x, q)
+    xi, psidot, loads = _solve_joint(model, mats, g, m, model.motor_torque)
+    vel = (mats.g @ xi + mats.m_eff @ loads).reshape(-1, 6)
+    return dict(
+        xi=xi,
+        psi_dot=psidot,
+        loads=loads.reshape(-1, 6),
+        elastic=jnp.concatenate([g, m], 1),
+        velocities=vel,
+        x=x,
+        q=q,
+        mats=mats,
+    )
+
+
+def body_forces(model: FlickSwimmer, x, xi, loads):
+    """Body surface point forces f (n_b, 3) = A_bb^{-1} (K xi - A_br L) (for diagnostics)."""
+    k = rigid_modes(model.body_points, jnp.zeros(3))
+    sub = sub_points(x, model.rod.ds, model.n_sub)
+    a_rb = _rod_body(sub, model.node_eps, model.body_points, model.body_eps, model.viscosity)
+    return (model.body_inverse @ (k @ xi - a_rb.T @ loads.reshape(-1))).reshape(-1, 3)
+
+
+def _rhs(model, t, v, mats=None):
+    xo, qb, psi, y, p = unpack(model, v)
+    st = instantaneous(model, t, v, mats)
+    xi, psidot, vel, x = st["xi"], st["psi_dot"], st["velocities"], st["x"]
+    u, w = vel[:, :3], vel[:, 3:]
+    uu, ww = xi[:3], xi[3:]
+    qpsi_c = qconj(qaxisangle(EX, psi))
+    urel = u - uu - jnp.cross(ww, x) - psidot * jnp.cross(EX, x)
+    wrel = w - ww - psidot * EX
+    dy = qrotate(qpsi_c[None], urel[1:]) / UM
+    dp = qdot_from_omega(p, qrotate(qpsi_c[None], wrel[1:]))
+    dxo = qrotate(qb, uu) / UM
+    dqb = qdot_from_omega(qb, qrotate(qb, ww))
+    return jnp.concatenate([dxo, dqb, jnp.atleast_1d(psidot), dy.reshape(-1), dp.reshape(-1)])
+
+
+def _x_of(model, v):
+    _, _, psi, y, p = unpack(model, v)
+    return body_frame_rod(model, psi, y, p)[0]
+
+
+def _derivs(model, t, v):
+    mats = hydro_matrices(model, _x_of(model, v))
+    f0, ft = jax.jvp(lambda tt: _rhs(model, tt, v, mats), (t,), (jnp.ones_like(t),))
+    jm = jax.jacfwd(lambda vv: _rhs(model, t, vv, mats))(v)
+    return f0, ft, jm
+
+
+def _project(model, v):
+    n = _sizes(model)
+    qb = qnormalize(v[3:7])
+    p = qnormalize(v[8 + 3 * n :].reshape(n, 4)).reshape(-1)
+    return v.at[3:7].set(qb).at[8 + 3 * n :].set(p)
+
+
+def _atol(model, atol):
+    n = _sizes(model)
+    nh = model.n_hook
+    pos = jnp.full((n, 3), atol).at[:nh].multiply(0.1)  # hook nodes: 0.1 x (L_H << L)
+    return jnp.concatenate([jnp.full(8, atol), pos.reshape(-1), jnp.full(4 * n, atol)])
+
+
+@eqx.filter_jit
+def _integrate(model, t0, v0, ts, rtol, atol, dt0, dt_max, max_steps):
+    ys, st = ros2_solve(
+        lambda t, v: _rhs(model, t, v),
+        t0,
+        v0,
+        ts,
+        rtol=rtol,
+        atol=_atol(model, atol),
+        dt0=dt0,
+        dt_max=dt_max,
+        max_steps=max_steps,
+        project=lambda v: _project(model, v),
+        derivs=lambda t, v: _derivs(model, t, v),
+    )
+    return ys, st
+
+
+class FlickSolution(eqx.Module):
+    """Saved states: `ts` (T,) s, `ys` (T, n_state) flat states (see `unpack`), step counts
+    `num_steps`, `num_rejected`, and `wall_time` (s, host) of the run."""
+
+    ts: np.ndarray
+    ys: np.ndarray
+    num_steps: int
+    num_rejected: int
+    wall_time: float
+
+
+def simulate(
+    model: FlickSwimmer,
+    ts,
+    *,
+    state0=None,
+    tilt: float = 0.05,
+    rtol: float = 1e-3,
+    atol: float = 1e-3,
+    dt0: float = 1e-6,
+    dt_max: float = 1e-4,
+    max_steps: int = 20_000,
+    chunk: int = 10,
+    progress: bool = False,
+) -> FlickSolution:
+    """Integrate the swimmer over the save times `ts` (s, strictly increasing).
+
+    **Arguments:** `model`, `ts` (T,) s, `state0` (flat; default `initial_state(model,
+    tilt)`), `tilt` (initial hook deflection, rad, in [0, pi/2]), `rtol`/`atol` (step
+    control; atol in micrometres for positions, 0.1 x for hook nodes), `dt0`, `dt_max` (s),
+    `max_steps` (attempts per chunk), `chunk` (save times per compiled call; progress is
+    reported between chunks), `progress` (tqdm bar).
+    **Returns:** `FlickSolution`.
+    """
+    import time
+
+    ts = np.asarray(ts, dtype=float)
+    if ts.ndim != 1 or ts.size < 2 or np.any(np.diff(ts) <= 0):
+        raise ValueError(f"ts must be strictly increasing, 1-D, >= 2 times; got {ts.shape}")
+    for name, val in (("rtol", rtol), ("atol", atol), ("dt0", dt0), ("dt_max", dt_max)):
+        check_range(name, val)
+    if int(chunk) < 1:
+        raise ValueError(f"chunk = {chunk} is invalid: need >= 1")
+    v = initial_state(model, tilt) if state0 is None else jnp.asarray(state0)
+    out = [np.asarray(v)]
+    steps = rej = 0
+    h = float(dt0)
+    t_start = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=ts.size - 1, desc="flick", unit="save", leave=False)
+    i = 0
+    while i < ts.size - 1:
+        seg = ts[i : min(i + int(chunk), ts.size - 1) + 1]
+        ys, st = _integrate(
+            model,
+            jnp.asarray(seg[0]),
+            v,
+            jnp.asarray(seg[1:]),
+            jnp.asarray(rtol),
+            jnp.asarray(atol),
+            jnp.asarray(h),
+            jnp.asarray(dt_max),
+            int(max_steps),
+        )
+        if bool(st["hit_max_steps"]):
+            raise RuntimeError(
+                f"flick.simulate: max_steps = {max_steps} reached between t = {seg[0]:.3e} s "
+                f"and {seg[-1]:.3e} s; raise max_steps or loosen rtol/atol"
+            )
+        ys = np.asarray(ys)
+        if not np.all(np.isfinite(ys)):
+            raise FloatingPointError(f"flick.simulate: non-finite state after t = {seg[0]:.3e} s")
+        out.extend(ys)
+        v = jnp.asarray(ys[-1])
+        h = float(st["h_next"])
+        steps += int(st["accepted"])
+        rej += int(st["rejected"])
+        i += seg.size - 1
+        if bar is not None:
+            bar.update(seg.size - 1)
+    if bar is not None:
+        bar.close()
+    return FlickSolution(ts, np.stack(out), steps, rej, time.perf_counter() - t_start)
+
+
+def rigid_swimmer(model: FlickSwimmer, x=None):
+    """The swimmer with a rigid hook + flagellum (shape x (N+1, 3), default the reference),
+    from the whole mobility (independent of `instantaneous`'s Schur-complement route).
+
+    Unknowns: body (U, W) and the spin rate psi_dot of the rod about the body's x axis;
+    R7 [xi; psi_dot] = [0; T_motor] with R7 = [K, S]^T A^{-1} [K, S] (K rigid modes of all
+    points, S the spin mode of the rod). **Returns:** dict `xi` (6,), `psi_dot`, `speed`
+    (m/s, along -x = forward), `distance_per_turn` (m per motor turn).
+    """
+    x = model.rod.x_ref if x is None else x
+    nb = model.body_points.shape[0]
+    n = x.shape[0]
+    a = full_mobility(model, x)
+
+    kb = jax.vmap(lambda pt: jnp.concatenate([jnp.eye(3), -cross_matrix(pt)], 1))(
+        model.body_points
+    ).reshape(3 * nb, 6)
+    kr = jax.vmap(
+        lambda xi: jnp.concatenate(
+            [
+                jnp.concatenate([jnp.eye(3), -cross_matrix(xi)], 1),
+                jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1),
+            ],
+            0,
+        )
+    )(x).reshape(6 * n, 6)
+    spin = jnp.concatenate([jnp.cross(EX, x), jnp.broadcast_to(EX, x.shape)], 1).reshape(-1)
+    basis = jnp.concatenate(
+        [jnp.concatenate([kb, jnp.zeros((3 * nb, 1))], 1), jnp.concatenate([kr, spin[:, None]], 1)],
+        0,
+    )
+    # torques in units of N x eps (diagonal scaling): the mobility mixes m/(N s) with
+    # 1/(N m s) blocks ~1e16 apart; scaled, its condition number is ~1e3
+    sc = jnp.concatenate(
+        [jnp.ones(3 * nb), jnp.tile(jnp.array([1, 1, 1.0, 0, 0, 0]), n)]
+    ) + jnp.concatenate([jnp.zeros(3 * nb), jnp.tile(jnp.array([0, 0, 0, 1.0, 1, 1]), n)]) * (
+        jnp.min(model.node_eps)
+    )
+    r7 = basis.T @ (
+        sc[:, None] * jnp.linalg.solve(sc[:, None] * a * sc[None, :], sc[:, None] * basis)
+    )
+    r7 = 0.5 * (r7 + r7.T)
+    rhs = jnp.zeros(7).at[6].set(model.motor_torque)
+    z = jnp.linalg.solve(r7, rhs)
+    speed = -z[0]
+    return dict(
+        xi=z[:6],
+        psi_dot=z[6],
+        speed=speed,
+        distance_per_turn=speed * 2 * jnp.pi / z[6],
+        R7=r7,
+    )
+
+
+def lab_rod(model: FlickSwimmer, v):
+    """Rod nodes (N+1, 3) m and frames in the lab frame, and the body pose (x_o, q_b)."""
+    xo, qb, psi, y, p = unpack(model, v)
+    x, q = body_frame_rod(model, psi, y, p)
+    return xo + qrotate(qb[None], x), qmul(jnp.broadcast_to(qb, q.shape), q), xo, qb
+
+
+def body_axis(v_qb):
+    """Unit body axis (+x of the body, pointing from the body to the hook) in the lab."""
+    return qmat(v_qb)[..., :, 0]

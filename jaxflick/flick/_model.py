@@ -1,0 +1,306 @@
+"""The coupled swimmer of a flick: rigid body, flexible hook, flexible flagellum, one fluid.
+
+Geometry (body frame, as `jaxflick.mesh`): the hook base sits at the origin on the body's
+rear pole (body centre at (-a - gap, 0, 0), default gap 0), the hook runs along +x for L_H,
+and the tapered left-handed helix of the flagellum continues from the hook's end. Hook and
+flagellum are ONE discrete Kirchhoff rod (`jaxflick.rod.Rod` with per-segment rest lengths
+and stiffnesses): `n_hook` segments of L_H / n_hook, then `n_flagellum` segments of L /
+n_flagellum; node `n_hook` is the hook-flagellum junction.
+
+Hydrodynamics (every pair interacts; nothing neglected): the body carries `n_body` surface
+regularized Stokeslets (Cortez et al. 2005), the rod nodes centreline regularized Stokeslets,
+rotlets and dipoles (Olson, Lim & Cortez 2013) with blob size eps = `eps_factor` x the local
+filament radius (hook or flagellum); a pair uses sqrt((eps_i^2 + eps_j^2) / 2)
+(`jaxflick.stokes.pair_eps`). With mobilities A (u = A f),
+
+    u_body = A_bb f + A_br L,   [u; w]_rod = A_rb f + A_rr L,
+
+and the body rigid, f = A_bb^{-1} (K xi - A_br L) with K the body's rigid modes and xi =
+(U, W) its velocity and angular velocity about the origin (body axes). The rod's velocities
+are then [u; w] = G xi + M_eff L with G = A_rb A_bb^{-1} K and the Schur complement M_eff =
+A_rr - A_rb A_bb^{-1} A_br. The body is rigid and the Stokeslet is rotation invariant, so
+A_bb^{-1} is computed once, in the body frame, at construction (`body_inverse`), and all
+of the dynamics is evaluated in body axes.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .. import mesh
+from .._validate import check_range
+from ..params import CellBody, Flagellum, Fluid, Hook
+from ..rod._elastic import Rod, rod_from_shape
+from ..stokes._assembly import pair_eps
+from ..stokes._kernels import cross_matrix, dipole, rotlet, stokeslet
+from ..stokes._resistance import rigid_modes
+from ._stiffness import AbstractHookStiffness, ConstantStiffness
+
+__all__ = ["FlickSwimmer", "flick_swimmer", "swimmer_rod", "hydro_matrices", "full_mobility"]
+
+
+class FlickSwimmer(eqx.Module):
+    """Body + hook + flagellum with their hydrodynamics (SI units; build with `flick_swimmer`).
+
+    Fields: `rod` (hook + flagellum, reference in body axes, node 0 at the origin), `n_hook`
+    (static), `n_sub` (static, quadrature points per node, `sub_points`), `body_points`
+    (n_b, 3) and `body_eps` (n_b,) in body axes, `body_inverse` (3 n_b, 3 n_b) = A_bb^{-1}
+    (N s/m), `node_eps` (N+1,), `viscosity`, `motor_torque` (N m, the torque the motor puts
+    on the hook base about +x; > 0 spins the flagellum about +x relative to the body: a
+    forward run), `hook_stiffness` (EI(t)), `hook_twist_ratio`
+    (GJ / EI of the hook), `body` (the CellBody), `gap`.
+    """
+
+    rod: Rod
+    n_hook: int = eqx.field(static=True)
+    n_sub: int = eqx.field(static=True)
+    body_points: jnp.ndarray
+    body_eps: jnp.ndarray
+    body_inverse: jnp.ndarray
+    node_eps: jnp.ndarray
+    viscosity: jnp.ndarray
+    motor_torque: jnp.ndarray
+    hook_stiffness: AbstractHookStiffness
+    hook_twist_ratio: jnp.ndarray
+    body: CellBody
+    gap: jnp.ndarray
+
+    @property
+    def n_nodes(self) -> int:
+        return self.rod.x_ref.shape[0]
+
+    def rod_at(self, t) -> Rod:
+        """The rod with the hook's EI and GJ of time t (per-segment arrays)."""
+        ei = self.hook_stiffness.EI(t)
+        hook = jnp.arange(self.rod.n_segments) < self.n_hook
+        return eqx.tree_at(
+            lambda r: (r.EI, r.GJ),
+            self.rod,
+            (
+                jnp.where(hook, ei, self.rod.EI),
+                jnp.where(hook, self.hook_twist_ratio * ei, self.rod.GJ),
+            ),
+        )
+
+    def k_h(self, t=0.0):
+        """k_H = EI / (|M_M| L_H) of the hook at time t (paper §II.B)."""
+        return self.hook_stiffness.EI(jnp.asarray(t)) / (
+            jnp.abs(self.motor_torque) * jnp.sum(self.rod.ds[: self.n_hook])
+        )
+
+
+def swimmer_rod(hook: Hook, flagellum: Flagellum, n_hook: int, n_flagellum: int, hook_ei=None):
+    """Hook (straight, along +x) + tapered helix as one stress-free `Rod` (body axes).
+
+    **Arguments:** `hook`, `flagellum` (Table I), `n_hook` (>= 1) and `n_flagellum` (>= 2)
+    segments, `hook_ei` (default `hook.EI`). Hook EA, GA are the flagellum's (the hook's are
+    not measured; its stretching is negligible either way), GJ = EI x hook.GJ / hook.EI.
+    **Returns:** `Rod` with n_hook + n_flagellum segments.
+    """
+    if int(n_hook) < 1 or int(n_flagellum) < 2:
+        raise ValueError(
+            f"n_hook = {n_hook} (valid >= 1) and n_flagellum = {n_flagellum} (valid >= 2)"
+        )
+    nh, nf = int(n_hook), int(n_flagellum)
+    lh = float(hook.length)
+    fp, ft, _ = mesh.helix_centreline(flagellum, nf + 1)
+    fp, ft = np.asarray(fp), np.asarray(ft)
+    hx = np.linspace(0.0, lh, nh + 1)
+    pts = np.concatenate([np.stack([hx, 0 * hx, 0 * hx], 1), fp[1:] + [lh, 0.0, 0.0]])
+    tan = np.concatenate([np.tile([1.0, 0.0, 0.0], (nh + 1, 1)), ft[1:]])
+    ds = np.concatenate([np.full(nh, lh / nh), np.full(nf, float(flagellum.length) / nf)])
+    is_hook = np.arange(nh + nf) < nh
+    ei_h = float(hook.EI if hook_ei is None else hook_ei)
+    ratio = float(hook.GJ) / float(hook.EI)
+
+    def per(h, f):
+        return jnp.asarray(np.where(is_hook, h, f), dtype=jnp.float64)
+
+    return rod_from_shape(
+        pts,
+        tan,
+        EI=per(ei_h, float(flagellum.EI)),
+        GJ=per(ratio * ei_h, float(flagellum.GJ)),
+        EA=per(float(flagellum.EA), float(flagellum.EA)),
+        GA=per(float(flagellum.GA), float(flagellum.GA)),
+        radius=per(float(hook.radius), float(flagellum.filament_radius)),
+        ds=ds,
+    )
+
+
+def flick_swimmer(
+    body: CellBody | None = None,
+    flagellum: Flagellum | None = None,
+    hook: Hook | None = None,
+    fluid: Fluid | None = None,
+    *,
+    motor_torque: float = 2000e-21,
+    hook_stiffness: AbstractHookStiffness | None = None,
+    n_hook: int = 10,
+    n_flagellum: int = 30,
+    n_body: int = 300,
+    n_sub: int | None = None,
+    eps_factor: float = 1.65,
+    body_eps_ratio: float = 0.35,
+    gap: float = 0.0,
+) -> FlickSwimmer:
+    """Build the coupled swimmer (module doc); defaults Table I, hook EI = hook.EI.
+
+    **Arguments:** `body`, `flagellum`, `hook`, `fluid` (defaults: Table I), `motor_torque`
+    (N m, > 0: forward run; |M_M| in [1e-21, 1e-16]), `hook_stiffness` (default
+    `ConstantStiffness(hook.EI)`), `n_hook` (>= 10 recommended; >= 1), `n_flagellum` (>= 2),
+    `n_body` (>= 50 body points), `n_sub` (quadrature points per rod node, default: enough
+    that their spacing is <= the flagellum's eps), `eps_factor` (rod blob / filament radius,
+    in [0.5, 10]; 1.65 matches slender-body drag, tests/test_flick.py),
+    `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
+    in [0, L_H]).
+    **Returns:** `FlickSwimmer`.
+    """
+    body = CellBody() if body is None else body
+    flagellum = Flagellum() if flagellum is None else flagellum
+    hook = Hook() if hook is None else hook
+    fluid = Fluid() if fluid is None else fluid
+    check_range("motor_torque", abs(float(motor_torque)), low=1e-21, high=1e-16, unit="N m")
+    check_range("eps_factor", eps_factor, low=0.5, low_inclusive=True, high=10.0)
+    check_range("body_eps_ratio", body_eps_ratio, high=2.0)
+    check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
+    if int(n_body) < 50:
+        raise ValueError(f"n_body = {n_body} is invalid: need >= 50 body points")
+    hook_stiffness = ConstantStiffness(hook.EI) if hook_stiffness is None else hook_stiffness
+    rod = swimmer_rod(hook, flagellum, n_hook, n_flagellum, hook_ei=hook_stiffness.initial())
+    bp, _, h = mesh.ellipsoid(body.a, body.b, int(n_body), center=mesh.body_center(body, gap))
+    be = jnp.full((bp.shape[0],), body_eps_ratio * h)
+    radius = np.asarray(rod.radius)
+    node_r = np.concatenate([radius, radius[-1:]])  # node k takes segment k's radius
+    node_eps = jnp.asarray(eps_factor * node_r)
+    if n_sub is None:
+        n_sub = int(np.ceil(float(np.max(rod.ds)) / float(np.max(node_eps))))
+    if int(n_sub) < 1:
+        raise ValueError(f"n_sub = {n_sub} is invalid: need >= 1")
+    a_bb = _body_mobility(bp, be, fluid.viscosity)
+    inv = jnp.linalg.inv(a_bb)
+    return FlickSwimmer(
+        rod=rod,
+        n_hook=int(n_hook),
+        n_sub=int(n_sub),
+        body_points=bp,
+        body_eps=be,
+        body_inverse=0.5 * (inv + inv.T),
+        node_eps=node_eps,
+        viscosity=jnp.asarray(fluid.viscosity),
+        motor_torque=jnp.asarray(float(motor_torque)),
+        hook_stiffness=hook_stiffness,
+        hook_twist_ratio=jnp.asarray(float(hook.GJ) / float(hook.EI)),
+        body=body,
+        gap=jnp.asarray(float(gap)),
+    )
+
+
+@jax.jit
+def _body_mobility(points, eps, viscosity):
+    def pair(xi, ei, xj, ej):
+        return stokeslet(xi - xj, pair_eps(ei, ej))
+
+    b = jax.vmap(jax.vmap(pair, (None, None, 0, 0)), (0, 0, None, None))(points, eps, points, eps)
+    n = points.shape[0]
+    return jnp.transpose(b, (0, 2, 1, 3)).reshape(3 * n, 3 * n) / viscosity
+
+
+def sub_points(x, ds, n_sub: int):
+    """Quadrature points (N+1, n_sub, 3) spreading each node's load over its arclength share.
+
+    Node k owns [s_k - ds_{k-1}/2, s_k + ds_k/2] of the polygon (half a segment at the ends);
+    its load is spread uniformly there, at the midpoints of `n_sub` equal bins. Without this,
+    centreline blobs a segment apart (ds >> eps) act as isolated spheres and the flagellum
+    loses the drag anisotropy that makes it propel (measured in tests/test_flick.py).
+    """
+    lo = jnp.concatenate([jnp.zeros(1), 0.5 * ds])  # extent behind node k
+    hi = jnp.concatenate([0.5 * ds, jnp.zeros(1)])  # extent ahead of node k
+    u = (jnp.arange(n_sub) + 0.5) / n_sub  # bin midpoints in (0, 1)
+    off = -lo[:, None] + (lo + hi)[:, None] * u[None, :]  # (N+1, n_sub) arclength offsets
+    fwd = jnp.concatenate([(x[1:] - x[:-1]) / ds[:, None], jnp.zeros((1, 3))])
+    bwd = jnp.concatenate([jnp.zeros((1, 3)), (x[1:] - x[:-1]) / ds[:, None]])
+    direc = jnp.where(off[..., None] >= 0, fwd[:, None, :], bwd[:, None, :])
+    return x[:, None, :] + off[..., None] * direc
+
+
+def _rod_rod(sub, eps, viscosity):
+    """Rod-rod mobility (6n, 6n): Stokeslet, rotlet, dipole blocks, averaged over the
+    quadrature points of both nodes (symmetric), pair eps."""
+
+    def pair(xa, ea, xb, eb):
+        e = pair_eps(ea, eb)
+        xh = xa - xb
+        r = rotlet(xh, e)
+        return jnp.block([[stokeslet(xh, e), r], [r, dipole(xh, e)]])
+
+    n, q = sub.shape[:2]
+    pts = sub.reshape(-1, 3)
+    ep = jnp.repeat(eps, q)
+    b = jax.vmap(jax.vmap(pair, (None, None, 0, 0)), (0, 0, None, None))(pts, ep, pts, ep)
+    b = b.reshape(n, q, n, q, 6, 6).mean(axis=(1, 3))
+    return jnp.transpose(b, (0, 2, 1, 3)).reshape(6 * n, 6 * n) / viscosity
+
+
+def _rod_body(sub, eps, points, peps, viscosity):
+    """Rod-from-body mobility A_rb (6n, 3 n_b): [u; w] at rod nodes from body point forces."""
+
+    def pair(xa, ea, xj, ej):
+        e = pair_eps(ea, ej)
+        xh = xa - xj
+        return jnp.concatenate([stokeslet(xh, e), rotlet(xh, e)], axis=0)
+
+    n, q = sub.shape[:2]
+    pts = sub.reshape(-1, 3)
+    ep = jnp.repeat(eps, q)
+    b = jax.vmap(jax.vmap(pair, (None, None, 0, 0)), (0, 0, None, None))(pts, ep, points, peps)
+    b = b.reshape(n, q, points.shape[0], 6, 3).mean(axis=1)
+    return jnp.transpose(b, (0, 2, 1, 3)).reshape(6 * n, 3 * points.shape[0]) / viscosity
+
+
+def load_map(x):
+    """P^T (6, 6n): total force and torque about the origin of node loads [g_k, m_k]."""
+    n = x.shape[0]
+    top = jnp.tile(jnp.concatenate([jnp.eye(3), jnp.zeros((3, 3))], 1), (1, n))
+    rows = jax.vmap(lambda xi: jnp.concatenate([cross_matrix(xi), jnp.eye(3)], 1))(x)
+    bot = jnp.transpose(rows, (1, 0, 2)).reshape(3, 6 * n)
+    return jnp.concatenate([top, bot], 0)
+
+
+class HydroMatrices(eqx.Module):
+    """G (6n, 6), M_eff (6n, 6n), the body resistance R_b (6, 6) and P^T (6, 6n) (module doc)."""
+
+    g: jnp.ndarray
+    m_eff: jnp.ndarray
+    r_body: jnp.ndarray
+    p_t: jnp.ndarray
+
+
+def hydro_matrices(model: FlickSwimmer, x) -> HydroMatrices:
+    """The matrices of the coupled mobility at rod nodes x (N+1, 3) (m, body axes)."""
+    mu = model.viscosity
+    k = rigid_modes(model.body_points, jnp.zeros(3))  # (3 n_b, 6)
+    sub = sub_points(x, model.rod.ds, model.n_sub)
+    a_rb = _rod_body(sub, model.node_eps, model.body_points, model.body_eps, mu)
+    binv_k = model.body_inverse @ k
+    c = model.body_inverse @ a_rb.T  # (3 n_b, 6n)
+    m_eff = _rod_rod(sub, model.node_eps, mu) - a_rb @ c
+    return HydroMatrices(
+        g=a_rb @ binv_k,
+        m_eff=0.5 * (m_eff + m_eff.T),
+        r_body=k.T @ binv_k,
+        p_t=load_map(x),
+    )
+
+
+def full_mobility(model: FlickSwimmer, x):
+    """The whole symmetric mobility (3 n_b + 6n) of body points and rod nodes (for checks)."""
+    mu = model.viscosity
+    a_bb = _body_mobility(model.body_points, model.body_eps, mu)
+    sub = sub_points(x, model.rod.ds, model.n_sub)
+    a_rb = _rod_body(sub, model.node_eps, model.body_points, model.body_eps, mu)
+    a_rr = _rod_rod(sub, model.node_eps, mu)
+    return jnp.block([[a_bb, a_rb.T], [a_rb, a_rr]])

@@ -1,0 +1,135 @@
+"""Figures of the simulated flick (beyond the paper): deflection vs time, trajectory,
+reorientation vs body size, and the movie of body, hook and flagellum."""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+
+def fig_flick_deflection(runs, *, k_star=None, onset=None, note=""):
+    """Flagellum deflection angle (deg) against time for several k_H.
+
+    **Arguments:** `runs` list of dicts with `k_h`, `ts` (s), `angle` (deg), optional `label`;
+    `k_star` (the linearized model's k_H*), `onset` (the full model's onset k_H), `note`.
+    **Returns:** `Figure`.
+    """
+    fig = Figure(figsize=(5.4, 3.8), constrained_layout=True)
+    ax = fig.add_subplot()
+    for i, r in enumerate(sorted(runs, key=lambda r: r["k_h"])):
+        lab = r.get("label", f"$k_H$ = {r['k_h']:.3g}")
+        ax.plot(1e3 * np.asarray(r["ts"]), r["angle"], color=f"C{i}", label=lab)
+    ax.axhline(60.0, color="0.6", ls=":", lw=1)
+    ax.text(0.0, 61, "60 deg", fontsize=6, color="0.4")
+    ax.set_xlabel("t (ms)")
+    ax.set_ylabel("flagellum deflection (deg)")
+    title = "Simulated flick: flexible hook + flagellum, free body"
+    if k_star is not None:
+        title += f"\nlinearized $k_H^*$ = {k_star:.3f}"
+    if onset is not None and np.isfinite(onset):
+        title += f", full-model onset $k_H$ = {onset:.3f}"
+    ax.set_title(title, fontsize=8)
+    ax.legend(fontsize=7)
+    if note:
+        fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3", va="bottom")
+    return fig
+
+
+def fig_flick_trajectory(centre, axis, ts, *, title=""):
+    """Body-centre trajectory (T, 3) m, projected on the x-y and x-z planes, with the body
+    axis (T, 3) drawn every few samples. **Returns:** `Figure`."""
+    c = np.asarray(centre) * 1e6
+    a = np.asarray(axis)
+    fig = Figure(figsize=(7.0, 3.2), constrained_layout=True)
+    step = max(1, len(c) // 12)
+    for j, (i1, i2, lab) in enumerate(((0, 1, "y"), (0, 2, "z"))):
+        ax = fig.add_subplot(1, 2, j + 1)
+        sc = ax.scatter(c[:, i1], c[:, i2], c=1e3 * np.asarray(ts), s=4, cmap="viridis")
+        ax.quiver(
+            c[::step, i1],
+            c[::step, i2],
+            a[::step, i1],
+            a[::step, i2],
+            angles="xy",
+            scale=12,
+            width=0.004,
+            color="0.3",
+        )
+        ax.set_xlabel(r"x ($\mu$m)")
+        ax.set_ylabel(f"{lab} ($\\mu$m)")
+        ax.set_aspect("equal", adjustable="datalim")
+        if j == 1:
+            fig.colorbar(sc, ax=ax, label="t (ms)")
+    fig.suptitle(title or "Body-centre trajectory (arrows: body axis, toward the hook)", fontsize=8)
+    return fig
+
+
+def fig_flick_reorientation(body_lengths, angles, *, note=""):
+    """Cell reorientation angle (deg) against body length (m). **Returns:** `Figure`."""
+    fig = Figure(figsize=(4.6, 3.4), constrained_layout=True)
+    ax = fig.add_subplot()
+    ax.plot(1e6 * np.asarray(body_lengths), angles, "o-", color="C2")
+    ax.set_xlabel(r"body length ($\mu$m)")
+    ax.set_ylabel("reorientation angle (deg)")
+    ax.set_title("Reorientation by a simulated flick", fontsize=8)
+    if note:
+        fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3", va="bottom")
+    return fig
+
+
+def _ellipse(centre, axis, a, b, n=60):
+    """Outline of the body's section through its axis in the x-y plane (2, n), um."""
+    ax2 = np.asarray(axis[:2], float)
+    nrm = np.linalg.norm(ax2)
+    ax2 = np.array([1.0, 0.0]) if nrm < 1e-9 else ax2 / nrm
+    perp = np.array([-ax2[1], ax2[0]])
+    th = np.linspace(0, 2 * np.pi, n)
+    return centre[:2, None] + a * np.cos(th) * ax2[:, None] + b * np.sin(th) * perp[:, None]
+
+
+def write_flick_movie(path, ts, rod_x, centre, axis, body_a, body_b, *, n_hook, title="", fps=12):
+    """Animate the swimmer (x-y projection, lab frame): body outline, hook (red), flagellum.
+
+    **Arguments:** `ts` (T,), `rod_x` (T, N+1, 3) m, `centre`, `axis` (T, 3), `body_a`,
+    `body_b` semi-axes (m), `n_hook`. GIF via Pillow; `.mp4` needs ffmpeg.
+    **Returns:** the path.
+    """
+    import shutil
+    from pathlib import Path
+
+    from matplotlib import animation
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    path = Path(path)
+    rx = np.asarray(rod_x) * 1e6
+    c = np.asarray(centre) * 1e6
+    a, b = 1e6 * float(body_a), 1e6 * float(body_b)
+    pts = np.concatenate([rx.reshape(-1, 3), c])
+    lo, hi = pts.min(0) - a, pts.max(0) + a
+    fig = Figure(figsize=(5.0, 4.0), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+
+    def draw(i):
+        ax.clear()
+        e = _ellipse(c[i], np.asarray(axis[i]), a, b)
+        ax.fill(e[0], e[1], color="0.85", ec="0.4")
+        ax.plot(rx[i, n_hook:, 0], rx[i, n_hook:, 1], color="C0", lw=1.5)
+        ax.plot(rx[i, : n_hook + 1, 0], rx[i, : n_hook + 1, 1], color="C3", lw=3)
+        ax.plot(c[: i + 1, 0], c[: i + 1, 1], color="C2", lw=0.8)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_aspect("equal")
+        ax.set_xlabel(r"x ($\mu$m)")
+        ax.set_ylabel(r"y ($\mu$m)")
+        ax.set_title(f"{title}  t = {1e3 * ts[i]:.2f} ms", fontsize=8)
+        return []
+
+    anim = animation.FuncAnimation(fig, draw, frames=len(ts), blit=False)
+    if path.suffix == ".mp4":
+        if shutil.which("ffmpeg") is None:
+            raise ValueError(f"{path}: writing MP4 needs ffmpeg on PATH; use a .gif path")
+        anim.save(str(path), writer=animation.FFMpegWriter(fps=fps))
+    else:
+        anim.save(str(path), writer=animation.PillowWriter(fps=fps))
+    return path

@@ -1,0 +1,213 @@
+"""Tests of jaxflick.flick, the coupled body + flexible hook + flexible flagellum swimmer.
+
+Fast: per-segment rods, stiffness schedules, hydrodynamics against the converged surface
+Stokeslet references of jaxflick.stokes (flagellum resistance, free rigid swimmer), the
+independent rigid-swimmer route against the Schur-complement route, force and torque
+balance, input errors. Slow: time integration (stable forward run, stiff limit).
+"""
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxflick  # noqa: F401  (float64)
+from jaxflick import flick as F
+from jaxflick import rod as R
+from jaxflick import stokes
+from jaxflick.flick._model import _rod_rod, sub_points
+from jaxflick.params import CellBody, Flagellum, Fluid, Hook
+from jaxflick.stokes._kernels import cross_matrix
+
+FL, FLUID, HOOK = Flagellum(), Fluid(), Hook()
+T_MOTOR = 2000e-21
+
+
+@pytest.fixture(scope="module")
+def model():
+    return F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor_torque=T_MOTOR)
+
+
+def test_per_segment_rod_equals_uniform_rod():
+    """A Rod given per-segment arrays equal to the scalars has the same energy and loads."""
+    r1 = R.helix_rod(FL, 8)
+    n = r1.n_segments
+    r2 = R.rod_from_shape(
+        r1.x_ref,
+        np.tile([1.0, 0, 0], (n + 1, 1)),
+        frames=r1.q_ref,
+        EI=np.full(n, float(FL.EI)),
+        GJ=np.full(n, float(FL.GJ)),
+        EA=np.full(n, float(FL.EA)),
+        GA=np.full(n, float(FL.GA)),
+        radius=float(FL.filament_radius),
+        ds=np.full(n, float(r1.ds)),
+    )
+    rng = np.random.default_rng(0)
+    x = r1.x_ref + 1e-8 * rng.standard_normal(r1.x_ref.shape)
+    q = r1.q_ref + 1e-2 * rng.standard_normal(r1.q_ref.shape)
+    assert np.isclose(float(r1.energy(x, q)), float(r2.energy(x, q)), rtol=1e-12)
+    for a, b in zip(r1.loads(x, q), r2.loads(x, q)):
+        np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-30)
+
+
+def test_swimmer_rod_is_stress_free_with_hook_then_flagellum():
+    rod = F.swimmer_rod(HOOK, FL, 10, 20)
+    assert rod.n_segments == 30
+    np.testing.assert_allclose(rod.ds[:10], 1e-8)
+    np.testing.assert_allclose(np.sum(rod.ds[10:]), float(FL.length))
+    assert float(rod.EI[0]) == float(HOOK.EI) and float(rod.EI[-1]) == float(FL.EI)
+    g, m = rod.loads(rod.x_ref, rod.q_ref)
+    assert float(jnp.max(jnp.abs(g))) < 1e-25 and float(jnp.max(jnp.abs(m))) < 1e-32
+
+
+def test_hook_stiffness_schedules():
+    w = F.WindingStiffness(unwound=3.6e-26, wound=2.2e-25, t_wind=1e-3, tau=2e-3)
+    assert float(w.EI(0.0)) == pytest.approx(3.6e-26)
+    assert float(w.EI(1e-3)) == pytest.approx(3.6e-26)
+    expect = 2.2e-25 + (3.6e-26 - 2.2e-25) * np.exp(-1.0)
+    assert float(w.EI(3e-3)) == pytest.approx(expect, rel=1e-12)
+    assert float(w.EI(1.0)) == pytest.approx(2.2e-25, rel=1e-9)
+    m = F.flick_swimmer(n_hook=10, n_flagellum=4, n_body=60, hook_stiffness=w)
+    r = m.rod_at(jnp.asarray(3e-3))
+    assert float(r.EI[0]) == pytest.approx(expect, rel=1e-12)
+    assert float(r.EI[-1]) == float(FL.EI)
+    assert float(m.k_h(0.0)) == pytest.approx(3.6e-26 / (T_MOTOR * 1e-7), rel=1e-9)
+
+
+def _flagellum_resistance(n_flag, eps_factor, n_sub):
+    rod = F.swimmer_rod(HOOK, FL, 1, n_flag)
+    x = rod.x_ref[1:] - rod.x_ref[1]
+    eps = jnp.full(x.shape[0], eps_factor * float(FL.filament_radius))
+    mob = _rod_rod(sub_points(x, rod.ds[1:], n_sub), eps, FLUID.viscosity)
+
+    def modes(xi):
+        top = jnp.concatenate([jnp.eye(3), -cross_matrix(xi)], 1)
+        return jnp.concatenate([top, jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1)], 0)
+
+    import jax
+
+    k = jax.vmap(modes)(x).reshape(-1, 6)
+    return np.asarray(k.T @ jnp.linalg.solve(mob, k))
+
+
+def test_centreline_flagellum_matches_surface_stokeslets():
+    """Rigid flagellum resistance of the spread centreline blobs (eps = 1.65 a, the
+    slender-body match) vs the converged surface-Stokeslet tube of jaxflick.stokes: within
+    5% on the diagonal and 5% on the thrust coupling R[0, 3]. Without spreading (one point
+    per node, ds >> eps) the thrust coupling is only ~60%: nodes act as isolated spheres."""
+    ref = np.asarray(stokes.flagellum_resistance(FL, FLUID))
+    r = _flagellum_resistance(30, 1.65, 6)
+    ratio = np.diag(r) / np.diag(ref)
+    print("diag ratio", np.round(ratio, 3), "thrust ratio", r[0, 3] / ref[0, 3])
+    np.testing.assert_allclose(ratio, 1.0, atol=0.05)
+    assert r[0, 3] / ref[0, 3] == pytest.approx(1.0, abs=0.05)
+    bare = _flagellum_resistance(30, 1.65, 1)
+    assert bare[0, 3] / ref[0, 3] < 0.8
+    # converged in the number of spreading points
+    fine = _flagellum_resistance(30, 1.65, 10)
+    np.testing.assert_allclose(np.diag(fine), np.diag(r), rtol=0.01)
+    assert fine[0, 3] == pytest.approx(r[0, 3], rel=0.01)
+
+
+def test_rigid_swimmer_matches_hydrodynamics_issue(model):
+    """Rigid hook + flagellum: our coupled mobility vs `stokes.free_swimmer` (surface
+    Stokeslets on body and flagellum) at the same motor torque: speed within 3%, motor rate
+    within 6% (measured: -0.9% and -4.3%; the centreline flagellum is 3-4% more resistant
+    in rotation, test above), body counter-rotation within 3%."""
+    fs = stokes.free_swimmer(CellBody(), FL, FLUID, 1.0)
+    omega = T_MOTOR / float(fs["M_x"])
+    ours = F.rigid_swimmer(model)
+    speed_ref = omega * float(fs["speed"])
+    print(
+        f"speed {1e6 * float(ours['speed']):.2f} vs {1e6 * speed_ref:.2f} um/s; motor rate "
+        f"{float(ours['psi_dot']):.0f} vs {omega:.0f} rad/s"
+    )
+    assert float(ours["speed"]) == pytest.approx(speed_ref, rel=0.03)
+    assert float(ours["psi_dot"]) == pytest.approx(omega, rel=0.06)
+    wx_ref = omega * float(fs["angular_velocity"][0])
+    assert float(ours["xi"][3]) == pytest.approx(wx_ref, rel=0.03)
+
+
+def test_schur_route_equals_whole_mobility_route(model):
+    """The dynamics' Schur-complement solve with a rigid rod (loads from the whole rigid
+    system) reproduces the whole-mobility rigid swimmer: feed the rigid solution's rod loads
+    through `hydro_matrices` and recover its body velocity and rod velocities."""
+    x = model.rod.x_ref
+    rig = F.rigid_swimmer(model)
+    mats = F.hydro_matrices(model, x)
+    a = F.full_mobility(model, x)
+    nb = model.body_points.shape[0]
+    # rigid velocities of all points, loads from the whole mobility
+    xi, wd = rig["xi"], rig["psi_dot"]
+    ub = xi[:3] + jnp.cross(xi[3:], model.body_points)
+    ex = jnp.array([1.0, 0, 0])
+    ur = xi[:3] + jnp.cross(xi[3:] + wd * ex, x)
+    wr = jnp.broadcast_to(xi[3:] + wd * ex, x.shape)
+    vel = jnp.concatenate([ub.reshape(-1), jnp.concatenate([ur, wr], 1).reshape(-1)])
+    sc = np.ones(a.shape[0])
+    sc[3 * nb :].reshape(-1, 6)[:, 3:] = float(jnp.min(model.node_eps))  # torque scaling
+    loads = sc * jnp.linalg.solve(sc[:, None] * a * sc[None, :], sc * vel)
+    rod_loads = loads[3 * nb :]
+    v_schur = mats.g @ xi + mats.m_eff @ rod_loads
+    np.testing.assert_allclose(v_schur, vel[3 * nb :], rtol=1e-6, atol=1e-9 * float(wd))
+    # force- and torque-free: R_b xi + (P^T - G^T) L = 0
+    resid = mats.r_body @ xi + (mats.p_t - mats.g.T) @ rod_loads
+    thrust = float(jnp.linalg.norm(jnp.sum(rod_loads.reshape(-1, 6)[:, :3], 0)))
+    print("force residual / thrust", float(jnp.linalg.norm(resid[:3])) / thrust)
+    assert float(jnp.linalg.norm(resid[:3])) < 1e-6 * thrust
+    # the rod's torque about the axis equals the motor torque
+    assert float((mats.p_t @ rod_loads)[3]) == pytest.approx(T_MOTOR, rel=1e-8)
+
+
+def test_force_and_torque_balance_and_motor_torque(model):
+    """At a deformed (tilted, pre-twisted) state: total force and torque on the fluid vanish
+    (recomputed from the body point forces), and the joint delivers the motor torque."""
+    v = F.initial_state(model, 0.2, azimuth=0.7)
+    res = F.balance_residual(model, 0.0, v)
+    print("balance residual (force, torque)", res)
+    assert res[0] < 1e-8 and res[1] < 1e-8
+    st = F.instantaneous(model, 0.0, v)
+    joint = st["loads"][0, 3:] - st["elastic"][0, 3:]
+    assert float(joint[0]) == pytest.approx(T_MOTOR, rel=1e-9)
+
+
+def test_pretwist_transmits_motor_torque(model):
+    """With the hook's static pre-twist the elastic torque at the base balances the motor
+    torque to the discretization's accuracy (2 sin(phi/2) twist strain: ~5%)."""
+    st = F.instantaneous(model, 0.0, F.initial_state(model, 0.0))
+    assert float(-st["elastic"][0, 3]) == pytest.approx(T_MOTOR, rel=0.08)
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="motor_torque"):
+        F.flick_swimmer(motor_torque=0.0)
+    with pytest.raises(ValueError, match="n_body"):
+        F.flick_swimmer(n_body=10)
+    with pytest.raises(ValueError, match="n_hook"):
+        F.swimmer_rod(HOOK, FL, 0, 10)
+    with pytest.raises(ValueError, match="tau"):
+        F.WindingStiffness(unwound=1e-26, wound=2e-25, t_wind=0.0, tau=0.0)
+    with pytest.raises(ValueError, match="k_h"):
+        F.run_flick(-1.0)
+    with pytest.raises(ValueError, match="resolution"):
+        F.run_flick(0.5, resolution="huge")
+
+
+@pytest.mark.slow
+def test_stable_forward_run_stiff_hook():
+    """k_H = 1 (above k_H*): the hook deflection seeded at 2.9 deg stays below 6 deg over
+    1 ms (~1 revolution), steps ~1/40 revolution, balance holds at every saved state."""
+    m = F.flick_swimmer(
+        n_hook=10,
+        n_flagellum=12,
+        n_body=100,
+        hook_stiffness=F.ConstantStiffness(1.0 * T_MOTOR * 1e-7),
+    )
+    ts = np.linspace(0, 1e-3, 11)
+    sol = F.simulate(m, ts, tilt=0.05)
+    hook, _ = F.deflection(m, sol)
+    print("hook angle", np.round(hook, 2), "steps", sol.num_steps)
+    assert np.max(hook) < 6.0
+    assert sol.num_steps < 200
+    for t, v in zip(ts, sol.ys):
+        assert np.all(F.balance_residual(m, t, v) < 1e-8)
