@@ -211,3 +211,14 @@ def test_stable_forward_run_stiff_hook():
     assert sol.num_steps < 200
     for t, v in zip(ts, sol.ys):
         assert np.all(F.balance_residual(m, t, v) < 1e-8)
+
+
+def test_flick_command_rejects_bad_arguments(capsys):
+    from jaxflick import cli
+
+    assert cli.main(["flick", "--k-h", "-1", "--no-cache"]) == 2
+    assert "k_h" in capsys.readouterr().err
+    assert cli.main(["flick", "--k-h", "0.5", "--frames", "2"]) == 2
+    assert "--frames" in capsys.readouterr().err
+    assert cli.main(["flick", "--k-h", "0.5", "--movie", "x.png"]) == 2
+    assert "--movie" in capsys.readouterr().err

@@ -16,6 +16,8 @@ FIGURES = (
     "fig5.png",
     "fig6.png",
     "fig7.png",
+    "fig_flick_deflection.png",
+    "fig_flick_trajectory.png",
 )
 
 
@@ -31,6 +33,7 @@ def test_reproduce_quick_end_to_end(tmp_path, monkeypatch, capsys):
     report = (out / "report.md").read_text()
     assert "| stability | kh_star |" in report
     assert "*synthetic*" in report  # the runs stage is fed by the synthetic stand-in
+    assert (out / "movie_flick.gif").stat().st_size > 10_000
     # resume: every stage is re-used, so the second call is fast and gives the same summary
     t0 = time.perf_counter()
     assert cli.main(["reproduce", "--out", str(out), "--quick"]) == 0

@@ -39,7 +39,7 @@ def register(subparsers):
         "--resolution",
         choices=("quick", "default", "fine"),
         default="default",
-        help="(hook, flagellum, body) points: quick 10/12/100, default 10/30/200, fine 20/40/400",
+        help="(hook, flagellum, body) points: quick 20/12/100, default 20/30/200, fine 40/40/400",
     )
     p.add_argument("--movie", type=Path, default=None, help="write an animation (.gif/.mp4)")
     p.add_argument("--json", type=Path, default=None, help="write the time series as JSON")

@@ -15,7 +15,7 @@ from ._stiffness import ConstantStiffness, WindingStiffness
 __all__ = ["RESOLUTIONS", "run_flick"]
 
 #: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`.
-RESOLUTIONS = {"quick": (10, 12, 100), "default": (10, 30, 200), "fine": (20, 40, 400)}
+RESOLUTIONS = {"quick": (20, 12, 100), "default": (20, 30, 200), "fine": (40, 40, 400)}
 
 
 def run_flick(

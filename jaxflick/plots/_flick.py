@@ -7,8 +7,10 @@ import numpy as np
 from matplotlib.figure import Figure
 
 
-def fig_flick_deflection(runs, *, k_star=None, onset=None, note=""):
-    """Flagellum deflection angle (deg) against time for several k_H.
+def fig_flick_deflection(
+    runs, *, k_star=None, onset=None, note="", ylabel="flagellum deflection (deg)"
+):
+    """Deflection angle (deg; flagellum or hook, `ylabel`) against time for several k_H.
 
     **Arguments:** `runs` list of dicts with `k_h`, `ts` (s), `angle` (deg), optional `label`;
     `k_star` (the linearized model's k_H*), `onset` (the full model's onset k_H), `note`.
@@ -22,8 +24,8 @@ def fig_flick_deflection(runs, *, k_star=None, onset=None, note=""):
     ax.axhline(60.0, color="0.6", ls=":", lw=1)
     ax.text(0.0, 61, "60 deg", fontsize=6, color="0.4")
     ax.set_xlabel("t (ms)")
-    ax.set_ylabel("flagellum deflection (deg)")
-    title = "Simulated flick: flexible hook + flagellum, free body"
+    ax.set_ylabel(ylabel)
+    title = "Coupled swimmer: flexible hook + flagellum, free body"
     if k_star is not None:
         title += f"\nlinearized $k_H^*$ = {k_star:.3f}"
     if onset is not None and np.isfinite(onset):

@@ -25,6 +25,7 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("stability", "jaxflick.reproduce.stability"),
     ("flexible", "jaxflick.reproduce.flexible"),
     ("runs", "jaxflick.reproduce.runs"),
+    ("flick", "jaxflick.reproduce.flick"),
 )
 
 
