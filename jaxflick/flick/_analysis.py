@@ -14,7 +14,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..rod._quat import qmat
-from ._dynamics import FlickSolution, body_forces, instantaneous, lab_rod, unpack
+from ._dynamics import (
+    FlickSolution,
+    body_forces,
+    body_frame_rod,
+    instantaneous,
+    lab_rod,
+    unpack,
+)
 from ._model import FlickSwimmer
 
 __all__ = ["deflection", "trajectory", "reorientation", "balance_residual", "growth_rate"]
@@ -26,8 +33,6 @@ def _angle(u, v):
 
 
 def _body_rod(model, v):
-    from ._dynamics import body_frame_rod
-
     _, _, psi, y, p = unpack(model, v)
     return body_frame_rod(model, psi, y, p)
 

@@ -20,13 +20,15 @@ frozen in the Jacobian (one evaluation of the matrices per f evaluation).
 
 from __future__ import annotations
 
+import time
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmat, qmul, qnormalize, qrotate
+from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
 from ..rod._stepper import ros2_solve
 from ..stokes._kernels import cross_matrix
 from ..stokes._resistance import rigid_modes
@@ -116,7 +118,7 @@ def initial_state(model: FlickSwimmer, tilt=0.0, azimuth=0.0, *, pretwist: bool 
     return pack(jnp.zeros(3), jnp.array([1.0, 0, 0, 0]), 0.0, x[1:], q[1:])
 
 
-def _solve_joint(model, mats, g, m, t_motor):
+def _solve_joint(mats, g, m, t_motor):
     """The 13 x 13 system of the module doc: (xi, l_0, psi_dot) and all node loads L."""
     le = jnp.concatenate([g, m], 1).at[0].set(0.0).reshape(-1)
     e_w = jnp.zeros(6).at[3].set(1.0)
@@ -143,7 +145,7 @@ def instantaneous(model: FlickSwimmer, t, v, mats=None):
     x, q = body_frame_rod(model, psi, y, p)
     mats = hydro_matrices(model, x) if mats is None else mats
     g, m = model.rod_at(t).loads(x, q)
-    xi, psidot, loads = _solve_joint(model, mats, g, m, model.motor_torque)
+    xi, psidot, loads = _solve_joint(mats, g, m, model.motor_torque)
     vel = (mats.g @ xi + mats.m_eff @ loads).reshape(-1, 6)
     return dict(
         xi=xi,
@@ -259,8 +261,6 @@ def simulate(
     reported between chunks), `progress` (tqdm bar).
     **Returns:** `FlickSolution`.
     """
-    import time
-
     ts = np.asarray(ts, dtype=float)
     if ts.ndim != 1 or ts.size < 2 or np.any(np.diff(ts) <= 0):
         raise ValueError(f"ts must be strictly increasing, 1-D, >= 2 times; got {ts.shape}")
@@ -372,8 +372,3 @@ def lab_rod(model: FlickSwimmer, v):
     xo, qb, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     return xo + qrotate(qb[None], x), qmul(jnp.broadcast_to(qb, q.shape), q), xo, qb
-
-
-def body_axis(v_qb):
-    """Unit body axis (+x of the body, pointing from the body to the hook) in the lab."""
-    return qmat(v_qb)[..., :, 0]
