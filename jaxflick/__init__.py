@@ -23,7 +23,19 @@ from .params import Hook as Hook  # noqa: E402
 
 __version__ = "0.1.0"
 
-_SUBMODULES = ("fit", "flick", "hook", "mesh", "plots", "rft", "rod", "runs", "stability", "stokes", "swim")
+_SUBMODULES = (
+    "fit",
+    "flick",
+    "hook",
+    "mesh",
+    "plots",
+    "rft",
+    "rod",
+    "runs",
+    "stability",
+    "stokes",
+    "swim",
+)
 
 
 def __getattr__(name):

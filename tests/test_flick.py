@@ -222,3 +222,20 @@ def test_flick_command_rejects_bad_arguments(capsys):
     assert "--frames" in capsys.readouterr().err
     assert cli.main(["flick", "--k-h", "0.5", "--movie", "x.png"]) == 2
     assert "--movie" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_full_model_stability_brackets_linearized_k_star():
+    """Default resolution, 15 ms (~17 revolutions) from a 2.9 deg hook tilt: at k_H = 0.7
+    (above the linearized k_H* = 0.55) the per-millisecond maximum hook angle decays onto an
+    orbit (measured 3.2 -> 0.9 deg); at k_H = 0.35 it grows (3.9 -> 5.8 deg). ~2 min."""
+
+    def envelope(k_h):
+        r = F.run_flick(k_h, duration=15e-3, n_save=61, cache=False)
+        ts, h = r["ts"], r["hook_angle"]
+        return [float(np.max(h[(ts >= a) & (ts < a + 1e-3)])) for a in np.arange(0, 15e-3, 1e-3)]
+
+    stable, unstable = envelope(0.7), envelope(0.35)
+    print("k_H = 0.7:", np.round(stable, 2), "\nk_H = 0.35:", np.round(unstable, 2))
+    assert np.mean(stable[-3:]) < 0.5 * np.mean(stable[:3])  # measured 0.30
+    assert np.mean(unstable[-3:]) > 1.2 * np.mean(unstable[:3])  # measured 1.36

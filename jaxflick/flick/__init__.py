@@ -8,12 +8,14 @@ the hook base; the whole swimmer is force- and torque-free.
 Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 `ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
 `instantaneous`, `rigid_swimmer`; diagnostics `deflection`, `trajectory`, `reorientation`,
-`balance_residual`, `growth_rate`; `run_flick` (one cached run end to end).
+`balance_residual`, `envelope`, `growth_rate`, `onset`; `run_flick` (one cached run end to end).
 """
 
 from ._analysis import balance_residual as balance_residual
 from ._analysis import deflection as deflection
+from ._analysis import envelope as envelope
 from ._analysis import growth_rate as growth_rate
+from ._analysis import onset as onset
 from ._analysis import reorientation as reorientation
 from ._analysis import trajectory as trajectory
 from ._dynamics import FlickSolution as FlickSolution
@@ -45,7 +47,9 @@ __all__ = [
     "balance_residual",
     "body_forces",
     "deflection",
+    "envelope",
     "growth_rate",
+    "onset",
     "reorientation",
     "run_flick",
     "trajectory",

@@ -24,7 +24,15 @@ from ._dynamics import (
 )
 from ._model import FlickSwimmer
 
-__all__ = ["deflection", "trajectory", "reorientation", "balance_residual", "growth_rate"]
+__all__ = [
+    "deflection",
+    "trajectory",
+    "reorientation",
+    "balance_residual",
+    "envelope",
+    "growth_rate",
+    "onset",
+]
 
 
 def _angle(u, v):
@@ -92,13 +100,33 @@ def balance_residual(model: FlickSwimmer, t, v):
     )
 
 
-def growth_rate(ts, angle, *, floor_deg: float = 0.0, ceiling_deg: float = 60.0):
-    """Exponential growth rate (1/s) of a deflection angle: slope of log(angle) against t,
-    least squares over the samples with floor < angle < ceiling (the linear regime)."""
+def envelope(ts, angle, window: float = 1e-3):
+    """Maximum of `angle` in consecutive windows of `window` s (about one revolution): the
+    amplitude of the oscillating hook deflection. **Returns:** (window starts (W,), maxima (W,))."""
     ts, angle = np.asarray(ts, float), np.asarray(angle, float)
-    keep = (angle > floor_deg) & (angle < ceiling_deg)
+    starts = np.arange(ts[0], ts[-1] - 0.5 * window, window)
+    return starts, np.array([np.max(angle[(ts >= a) & (ts < a + window)]) for a in starts])
+
+
+def growth_rate(ts, angle, *, window: float = 1e-3, skip: float = 2e-3):
+    """Growth rate (1/s) of the deflection amplitude: least-squares slope of log(envelope)
+    against time over the windows after `skip` (the start-up transient). > 0: the orbit is
+    unstable (the hook deflection grows, a flick starts); < 0: it relaxes onto an orbit."""
+    starts, env = envelope(ts, angle, window)
+    keep = starts >= skip
     if keep.sum() < 3:
         raise ValueError(
-            f"growth_rate: only {int(keep.sum())} samples in ({floor_deg}, {ceiling_deg}) deg"
+            f"growth_rate: only {int(keep.sum())} windows after skip = {skip} s; run longer"
         )
-    return float(np.polyfit(ts[keep], np.log(angle[keep]), 1)[0])
+    return float(np.polyfit(starts[keep], np.log(env[keep]), 1)[0])
+
+
+def onset(k_h, rates):
+    """The k_H where the growth rate changes sign (linear interpolation between the bracketing
+    values; NaN when no sign change). **Arguments:** `k_h` (K,), `rates` (K,)."""
+    order = np.argsort(k_h)
+    k, r = np.asarray(k_h, float)[order], np.asarray(rates, float)[order]
+    for i in range(len(k) - 1):
+        if r[i] > 0 >= r[i + 1]:
+            return float(k[i] + (k[i + 1] - k[i]) * r[i] / (r[i] - r[i + 1]))
+    return float("nan")

@@ -21,8 +21,10 @@ def fig_flick_deflection(
     for i, r in enumerate(sorted(runs, key=lambda r: r["k_h"])):
         lab = r.get("label", f"$k_H$ = {r['k_h']:.3g}")
         ax.plot(1e3 * np.asarray(r["ts"]), r["angle"], color=f"C{i}", label=lab)
-    ax.axhline(60.0, color="0.6", ls=":", lw=1)
-    ax.text(0.0, 61, "60 deg", fontsize=6, color="0.4")
+    top = max(float(np.max(r["angle"])) for r in runs)
+    if top > 30.0:  # the flick threshold, drawn when the data come near it
+        ax.axhline(60.0, color="0.6", ls=":", lw=1)
+        ax.text(0.0, 61, "60 deg (flick)", fontsize=6, color="0.4")
     ax.set_xlabel("t (ms)")
     ax.set_ylabel(ylabel)
     title = "Coupled swimmer: flexible hook + flagellum, free body"
