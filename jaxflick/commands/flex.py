@@ -64,6 +64,14 @@ def _main(args: argparse.Namespace) -> int:
     sw, _ = build_swimmer(args.quick)
     t, xb, qb, half, t_rev, _ = swimmer_window(sw, args.k_h, args.transient)
     dur = min(half if np.isfinite(half) else 2 * t_rev, args.max_revolutions * t_rev)
+    # the window (plus a 2-revolution margin) must lie inside the rigid trajectory, which
+    # ends where the rigid tilt reaches the linear hook's limit (as the `flexible` stage)
+    dur = min(dur, t[-1] - t[0] - 2 * t_rev)
+    if dur <= 0:
+        raise ValueError(
+            f"--k-h = {args.k_h}: the rigid trajectory ({(t[-1] - t[0]) / t_rev:.1f} "
+            "revolutions) is too short for a window; raise --transient"
+        )
     i0 = max(0, min(int(np.searchsorted(t, t[-1] - dur - 2 * t_rev)), len(t) - 8))
     base = R.BaseMotion(t[i0:] - t[i0], xb[i0:], qb[i0:])
     rod = R.helix_rod(flag, args.segments)
