@@ -8,7 +8,7 @@ from .._cache import cached_arrays
 from .._validate import check_range
 from ..params import CellBody, Flagellum, Fluid, Hook
 from . import _analysis as A
-from ._dynamics import simulate
+from ._dynamics import FlickSolution, simulate
 from ._model import flick_swimmer
 from ._stiffness import ConstantStiffness, WindingStiffness
 
@@ -105,8 +105,6 @@ def run_flick(
         rtol=float(rtol),
     )
     arr = cached_arrays("flick_run", key, compute, enabled=cache)
-    from ._dynamics import FlickSolution
-
     sol = FlickSolution(ts, arr["ys"], int(arr["num_steps"]), 0, float(arr["wall_time"]))
     hook_angle, flag_angle = A.deflection(model, sol)
     centre, axis, rod_x = A.trajectory(model, sol)
