@@ -16,7 +16,7 @@ from jaxflick import rod as R
 from jaxflick import stokes
 from jaxflick.flick._model import _rod_rod, sub_points
 from jaxflick.params import CellBody, Flagellum, Fluid, Hook
-from jaxflick.stokes._kernels import cross_matrix
+from jaxflick.stokes._resistance import rigid_node_modes
 
 FL, FLUID, HOOK = Flagellum(), Fluid(), Hook()
 T_MOTOR = 2000e-21
@@ -80,13 +80,7 @@ def _flagellum_resistance(n_flag, eps_factor, n_sub):
     eps = jnp.full(x.shape[0], eps_factor * float(FL.filament_radius))
     mob = _rod_rod(sub_points(x, rod.ds[1:], n_sub), eps, FLUID.viscosity)
 
-    def modes(xi):
-        top = jnp.concatenate([jnp.eye(3), -cross_matrix(xi)], 1)
-        return jnp.concatenate([top, jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1)], 0)
-
-    import jax
-
-    k = jax.vmap(modes)(x).reshape(-1, 6)
+    k = rigid_node_modes(x, jnp.zeros(3))
     return np.asarray(k.T @ jnp.linalg.solve(mob, k))
 
 

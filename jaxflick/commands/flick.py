@@ -99,19 +99,8 @@ def _main(args: argparse.Namespace) -> int:
         )
         print(f"wrote {args.json}")
     if args.movie is not None:
-        from ..plots._flick import write_flick_movie
+        from ..plots._flick import write_run_movie
 
-        m = r["model"]
-        write_flick_movie(
-            args.movie,
-            r["ts"],
-            r["rod_x"],
-            r["centre"],
-            r["axis"],
-            m.body.a,
-            m.body.b,
-            n_hook=m.n_hook,
-            title=f"k_H = {args.k_h}",
-        )
+        write_run_movie(args.movie, r, title=f"k_H = {args.k_h}")
         print(f"wrote {args.movie}")
     return 0

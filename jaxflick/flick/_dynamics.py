@@ -30,8 +30,7 @@ import numpy as np
 from .._validate import check_range
 from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
 from ..rod._stepper import ros2_solve
-from ..stokes._kernels import cross_matrix
-from ..stokes._resistance import rigid_modes
+from ..stokes._resistance import rigid_modes, rigid_node_modes
 from ._model import FlickSwimmer, _rod_body, full_mobility, hydro_matrices, sub_points
 
 __all__ = [
@@ -327,18 +326,8 @@ def rigid_swimmer(model: FlickSwimmer, x=None):
     n = x.shape[0]
     a = full_mobility(model, x)
 
-    kb = jax.vmap(lambda pt: jnp.concatenate([jnp.eye(3), -cross_matrix(pt)], 1))(
-        model.body_points
-    ).reshape(3 * nb, 6)
-    kr = jax.vmap(
-        lambda xi: jnp.concatenate(
-            [
-                jnp.concatenate([jnp.eye(3), -cross_matrix(xi)], 1),
-                jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1),
-            ],
-            0,
-        )
-    )(x).reshape(6 * n, 6)
+    kb = rigid_modes(model.body_points, jnp.zeros(3))
+    kr = rigid_node_modes(x, jnp.zeros(3))
     spin = jnp.concatenate([jnp.cross(EX, x), jnp.broadcast_to(EX, x.shape)], 1).reshape(-1)
     basis = jnp.concatenate(
         [jnp.concatenate([kb, jnp.zeros((3 * nb, 1))], 1), jnp.concatenate([kr, spin[:, None]], 1)],
@@ -346,11 +335,8 @@ def rigid_swimmer(model: FlickSwimmer, x=None):
     )
     # torques in units of N x eps (diagonal scaling): the mobility mixes m/(N s) with
     # 1/(N m s) blocks ~1e16 apart; scaled, its condition number is ~1e3
-    sc = jnp.concatenate(
-        [jnp.ones(3 * nb), jnp.tile(jnp.array([1, 1, 1.0, 0, 0, 0]), n)]
-    ) + jnp.concatenate([jnp.zeros(3 * nb), jnp.tile(jnp.array([0, 0, 0, 1.0, 1, 1]), n)]) * (
-        jnp.min(model.node_eps)
-    )
+    e = jnp.min(model.node_eps)
+    sc = jnp.concatenate([jnp.ones(3 * nb), jnp.tile(jnp.stack([1.0, 1.0, 1.0, e, e, e]), n)])
     r7 = basis.T @ (
         sc[:, None] * jnp.linalg.solve(sc[:, None] * a * sc[None, :], sc[:, None] * basis)
     )

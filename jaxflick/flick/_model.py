@@ -34,9 +34,9 @@ from .. import mesh
 from .._validate import check_range
 from ..params import CellBody, Flagellum, Fluid, Hook
 from ..rod._elastic import Rod, rod_from_shape
-from ..stokes._assembly import pair_eps
-from ..stokes._kernels import cross_matrix, dipole, rotlet, stokeslet
-from ..stokes._resistance import rigid_modes
+from ..stokes._assembly import _assemble, pair_eps
+from ..stokes._kernels import dipole, rotlet, stokeslet
+from ..stokes._resistance import rigid_modes, rigid_node_modes
 from ._stiffness import AbstractHookStiffness, ConstantStiffness
 
 __all__ = ["FlickSwimmer", "flick_swimmer", "swimmer_rod", "hydro_matrices", "full_mobility"]
@@ -180,7 +180,7 @@ def flick_swimmer(
         n_sub = int(np.ceil(float(np.max(rod.ds)) / float(np.max(node_eps))))
     if int(n_sub) < 1:
         raise ValueError(f"n_sub = {n_sub} is invalid: need >= 1")
-    a_bb = _body_mobility(bp, be, fluid.viscosity)
+    a_bb = _assemble(bp, be) / fluid.viscosity
     inv = jnp.linalg.inv(a_bb)
     return FlickSwimmer(
         rod=rod,
@@ -197,16 +197,6 @@ def flick_swimmer(
         body=body,
         gap=jnp.asarray(float(gap)),
     )
-
-
-@jax.jit
-def _body_mobility(points, eps, viscosity):
-    def pair(xi, ei, xj, ej):
-        return stokeslet(xi - xj, pair_eps(ei, ej))
-
-    b = jax.vmap(jax.vmap(pair, (None, None, 0, 0)), (0, 0, None, None))(points, eps, points, eps)
-    n = points.shape[0]
-    return jnp.transpose(b, (0, 2, 1, 3)).reshape(3 * n, 3 * n) / viscosity
 
 
 def sub_points(x, ds, n_sub: int):
@@ -263,11 +253,7 @@ def _rod_body(sub, eps, points, peps, viscosity):
 
 def load_map(x):
     """P^T (6, 6n): total force and torque about the origin of node loads [g_k, m_k]."""
-    n = x.shape[0]
-    top = jnp.tile(jnp.concatenate([jnp.eye(3), jnp.zeros((3, 3))], 1), (1, n))
-    rows = jax.vmap(lambda xi: jnp.concatenate([cross_matrix(xi), jnp.eye(3)], 1))(x)
-    bot = jnp.transpose(rows, (1, 0, 2)).reshape(3, 6 * n)
-    return jnp.concatenate([top, bot], 0)
+    return rigid_node_modes(x, jnp.zeros(3)).T
 
 
 class HydroMatrices(eqx.Module):
@@ -299,7 +285,7 @@ def hydro_matrices(model: FlickSwimmer, x) -> HydroMatrices:
 def full_mobility(model: FlickSwimmer, x):
     """The whole symmetric mobility (3 n_b + 6n) of body points and rod nodes (for checks)."""
     mu = model.viscosity
-    a_bb = _body_mobility(model.body_points, model.body_eps, mu)
+    a_bb = _assemble(model.body_points, model.body_eps) / mu
     sub = sub_points(x, model.rod.ds, model.n_sub)
     a_rb = _rod_body(sub, model.node_eps, model.body_points, model.body_eps, mu)
     a_rr = _rod_rod(sub, model.node_eps, mu)

@@ -98,13 +98,10 @@ def write_flick_movie(path, ts, rod_x, centre, axis, body_a, body_b, *, n_hook, 
     `body_b` semi-axes (m), `n_hook`. GIF via Pillow; `.mp4` needs ffmpeg.
     **Returns:** the path.
     """
-    import shutil
-    from pathlib import Path
-
-    from matplotlib import animation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    path = Path(path)
+    from ._rod import save_animation
+
     rx = np.asarray(rod_x) * 1e6
     c = np.asarray(centre) * 1e6
     a, b = 1e6 * float(body_a), 1e6 * float(body_b)
@@ -129,11 +126,20 @@ def write_flick_movie(path, ts, rod_x, centre, axis, body_a, body_b, *, n_hook, 
         ax.set_title(f"{title}  t = {1e3 * ts[i]:.2f} ms", fontsize=8)
         return []
 
-    anim = animation.FuncAnimation(fig, draw, frames=len(ts), blit=False)
-    if path.suffix == ".mp4":
-        if shutil.which("ffmpeg") is None:
-            raise ValueError(f"{path}: writing MP4 needs ffmpeg on PATH; use a .gif path")
-        anim.save(str(path), writer=animation.FFMpegWriter(fps=fps))
-    else:
-        anim.save(str(path), writer=animation.PillowWriter(fps=fps))
-    return path
+    return save_animation(fig, draw, len(ts), path, fps)
+
+
+def write_run_movie(path, run, *, title=""):
+    """`write_flick_movie` of one `jaxflick.flick.run_flick` result. **Returns:** the path."""
+    m = run["model"]
+    return write_flick_movie(
+        path,
+        run["ts"],
+        run["rod_x"],
+        run["centre"],
+        run["axis"],
+        m.body.a,
+        m.body.b,
+        n_hook=m.n_hook,
+        title=title,
+    )

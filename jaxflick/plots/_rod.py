@@ -66,19 +66,33 @@ def _draw(ax, flex, rigid, lim):
     ax.legend(fontsize=6, loc="upper left")
 
 
+def save_animation(fig, draw, n_frames, path, fps):
+    """Render `draw(i)` for i < n_frames on `fig` into `path`: GIF via PillowWriter, `.mp4`
+    via FFMpegWriter (ffmpeg on PATH, else `ValueError`). **Returns:** the path."""
+    import shutil
+    from pathlib import Path
+
+    from matplotlib import animation
+
+    path = Path(path)
+    anim = animation.FuncAnimation(fig, draw, frames=n_frames, blit=False)
+    if path.suffix == ".mp4":
+        if shutil.which("ffmpeg") is None:
+            raise ValueError(f"{path}: writing MP4 needs ffmpeg on PATH; use a .gif path")
+        anim.save(str(path), writer=animation.FFMpegWriter(fps=fps))
+    else:
+        anim.save(str(path), writer=animation.PillowWriter(fps=fps))
+    return path
+
+
 def write_movie(path, ts, flex, rigid, *, title="", fps=12):
     """Animate flexible vs rigid centrelines (T, n, 3) m over times ts (T,) into `path`.
 
     GIF via PillowWriter; a `.mp4` path uses FFMpegWriter (requires ffmpeg on PATH).
     **Returns:** the path written.
     """
-    import shutil
-    from pathlib import Path
-
-    from matplotlib import animation
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    path = Path(path)
     flex, rigid = np.asarray(flex), np.asarray(rigid)
     allp = np.concatenate([flex, rigid], axis=1).reshape(-1, 3) * 1e6
     lo, hi = allp.min(0), allp.max(0)
@@ -94,11 +108,4 @@ def write_movie(path, ts, flex, rigid, *, title="", fps=12):
         ax.set_title(f"{title}  t = {1e3 * ts[i]:.2f} ms", fontsize=8)
         return []
 
-    anim = animation.FuncAnimation(fig, draw, frames=len(ts), blit=False)
-    if path.suffix == ".mp4":
-        if shutil.which("ffmpeg") is None:
-            raise ValueError(f"{path}: writing MP4 needs ffmpeg on PATH; use a .gif path")
-        anim.save(str(path), writer=animation.FFMpegWriter(fps=fps))
-    else:
-        anim.save(str(path), writer=animation.PillowWriter(fps=fps))
-    return path
+    return save_animation(fig, draw, len(ts), path, fps)

@@ -21,7 +21,7 @@ ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # full mode: 15 ms each, growth rate of the 
 
 def run(out: Path, quick: bool) -> dict:
     from ..flick import growth_rate, onset, run_flick
-    from ..plots._flick import fig_flick_deflection, fig_flick_trajectory, write_flick_movie
+    from ..plots._flick import fig_flick_deflection, fig_flick_trajectory, write_run_movie
 
     out = Path(out)
     if quick:
@@ -77,19 +77,8 @@ def run(out: Path, quick: bool) -> dict:
         title=f"k_H = {k_first:g}: body-centre trajectory",
     )
     fig.savefig(out / "fig_flick_trajectory.png", dpi=150)
-    m = first["model"]
     movie = out / "movie_flick.gif"
-    write_flick_movie(
-        movie,
-        first["ts"],
-        first["rod_x"],
-        first["centre"],
-        first["axis"],
-        m.body.a,
-        m.body.b,
-        n_hook=m.n_hook,
-        title=f"k_H = {k_first:g}",
-    )
+    write_run_movie(movie, first, title=f"k_H = {k_first:g}")
     result.update(
         runs=summary,
         resolution=list(first["resolution"]),

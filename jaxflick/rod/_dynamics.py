@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
+from ..stokes._resistance import rigid_node_modes
 from ._base import AbstractBaseMotion
 from ._coupling import AbstractCoupling
 from ._elastic import Rod
@@ -354,17 +355,6 @@ def total_load(x, g, m, origin):
 
 def rigid_resistance(coupling: AbstractCoupling, x, q, origin):
     """6 x 6 resistance of the rigid node set about `origin`: [F; T] = R [U; W] (on fluid)."""
-    n = x.shape[0]
     mob = coupling.mobility(x, q)
-    r = x - origin
-
-    def cm(v):
-        z = jnp.zeros_like(v[0])
-        return jnp.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])
-
-    rx = jax.vmap(cm)(r)
-    eye = jnp.broadcast_to(jnp.eye(3), (n, 3, 3))
-    kv = jnp.concatenate(
-        [jnp.concatenate([eye, -rx], 2), jnp.concatenate([jnp.zeros((n, 3, 3)), eye], 2)], 1
-    ).reshape(6 * n, 6)
+    kv = rigid_node_modes(x, origin)
     return kv.T @ jnp.linalg.solve(mob, kv)

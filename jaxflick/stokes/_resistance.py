@@ -36,6 +36,15 @@ def rigid_modes(points, center):
     return blocks.reshape(-1, 6)
 
 
+def rigid_node_modes(points, center):
+    """K (6N, 6) for points that also rotate (rod nodes): [u_i; w_i] = K_i [U; Omega] with
+    u_i = U + Omega x (x_i - center), w_i = Omega; K^T [g; m] = total [F; T] about center."""
+    d = points - center
+    top = jax.vmap(lambda di: jnp.concatenate([jnp.eye(3), -cross_matrix(di)], axis=1))(d)
+    bot = jnp.broadcast_to(jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1), top.shape)
+    return jnp.concatenate([top, bot], axis=1).reshape(-1, 6)
+
+
 @functools.partial(jax.jit, static_argnames=("method",))
 def _resistance(points, eps, viscosity, center, method):
     k = rigid_modes(points, center)
