@@ -6,6 +6,7 @@ independent rigid-swimmer route against the Schur-complement route, force and to
 balance, input errors. Slow: time integration (stable forward run, stiff limit).
 """
 
+import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -233,3 +234,207 @@ def test_full_model_stability_brackets_linearized_k_star():
     print("k_H = 0.7:", np.round(stable, 2), "\nk_H = 0.35:", np.round(unstable, 2))
     assert np.mean(stable[-3:]) < 0.5 * np.mean(stable[:3])  # measured 0.30
     assert np.mean(unstable[-3:]) > 1.2 * np.mean(unstable[:3])  # measured 1.36
+
+
+def test_motor_torque_speed_law():
+    """Constant up to the knee, linear to zero at the zero-torque speed (driven sense)."""
+    m = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60, motor_knee=1e4, motor_zero_speed=2e4)
+    t = [float(m.motor_torque_at(w)) / T_MOTOR for w in (-5e3, 5e3, 1e4, 1.5e4, 2e4, 2.5e4)]
+    np.testing.assert_allclose(t, [1, 1, 1, 0.5, 0, -0.5], atol=1e-12)
+    const = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60)
+    assert float(const.motor_torque_at(1e9)) == T_MOTOR
+    with pytest.raises(ValueError, match="motor_knee"):
+        F.flick_swimmer(motor_knee=1e4)
+    with pytest.raises(ValueError, match="motor_knee"):
+        F.flick_swimmer(motor_knee=3e4, motor_zero_speed=2e4)
+
+
+def test_joint_solve_follows_the_torque_speed_law(model):
+    """The joint solve is affine in the motor torque at a fixed state, psi_dot = a + b T.
+    With a law whose knee lies below the constant-torque rate, the solve must return the
+    intersection of that line with T(psi_dot) (closed form), and the joint must deliver
+    T(psi_dot); a knee above it leaves the constant-torque solve unchanged."""
+    v = F.initial_state(model, 0.2, azimuth=0.4)
+
+    def rate(m):
+        st = F.instantaneous(m, 0.0, v)
+        return float(st["psi_dot"]), st
+
+    def with_torque(t, **kw):
+        return eqx.tree_at(
+            lambda mm: mm.motor_torque,
+            F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor_torque=T_MOTOR, **kw),
+            jnp.asarray(t),
+        )
+
+    w1, _ = rate(model)
+    w2, _ = rate(with_torque(0.5 * T_MOTOR))
+    b = (w1 - w2) / (0.5 * T_MOTOR)
+    a = w1 - b * T_MOTOR
+    knee, zero = 0.5 * w1, 1.5 * w1
+    law = F.flick_swimmer(
+        n_hook=10,
+        n_flagellum=30,
+        n_body=200,
+        motor_torque=T_MOTOR,
+        motor_knee=knee,
+        motor_zero_speed=zero,
+    )
+    # psi = a + b T0 (zero - psi) / (zero - knee)
+    c = b * T_MOTOR / (zero - knee)
+    expect = (a + c * zero) / (1 + c)
+    w, st = rate(law)
+    print(f"constant-torque rate {w1:.1f}, with the law {w:.1f} (closed form {expect:.1f})")
+    assert w == pytest.approx(expect, rel=1e-8)
+    joint = st["loads"][0, 3] - st["elastic"][0, 3]
+    assert float(joint) == pytest.approx(float(law.motor_torque_at(w)), rel=1e-8)
+    assert np.all(F.balance_residual(law, 0.0, v) < 1e-8)
+    high = F.flick_swimmer(
+        n_hook=10,
+        n_flagellum=30,
+        n_body=200,
+        motor_torque=T_MOTOR,
+        motor_knee=2 * w1,
+        motor_zero_speed=3 * w1,
+    )
+    assert rate(high)[0] == pytest.approx(w1, rel=1e-12)
+
+
+def test_hook_contact_detects_a_loop(model):
+    """Straight and quarter-circle hooks are valid; a hook bent into a closed loop touches
+    itself (clearance 0) and its curvature radius L_H / (2 pi) = 1.6 hook radii."""
+    from jaxflick.flick._analysis import rod_contact
+
+    curv, clear, wall = F.hook_contact(model, F.initial_state(model, 0.0))
+    assert curv > 1e3 and clear > 1.0 and wall > 1.0
+    curv, clear, wall = F.hook_contact(model, F.initial_state(model, np.pi / 2))
+    # quarter circle: radius (2 / pi) L_H = 6.37 hook radii
+    assert curv == pytest.approx(2 / np.pi * 10, rel=0.01) and clear > 1.0 and wall > 1.0
+    nh = model.n_hook
+    rod = model.rod
+    s = np.linspace(0, float(HOOK.length), nh + 1)
+    rc = float(HOOK.length) / (2 * np.pi)
+    hx = np.stack([rc * np.sin(s / rc), rc * (1 - np.cos(s / rc)), 0 * s], 1)
+    x = np.concatenate([hx, np.asarray(rod.x_ref[nh + 1 :]) - np.asarray(rod.x_ref[nh]) + hx[-1]])
+    ang = s / rc
+    qh = np.stack([np.cos(ang / 2), 0 * ang, 0 * ang, np.sin(ang / 2)], 1)  # about z
+    q = jnp.concatenate(
+        [jnp.asarray(R._quat.qmul(jnp.asarray(qh), rod.q_ref[: nh + 1])), rod.q_ref[nh + 1 :]]
+    )
+    curv, clear, wall = rod_contact(model, jnp.asarray(x), q)
+    print("loop: curvature radius / r", curv, "clearance", clear, "wall", wall)
+    # the discrete curvature is 2 sin(theta / 2) / ds: 1.7% below 1 / rc at 36 deg per segment
+    assert curv == pytest.approx(rc / float(HOOK.radius), rel=0.03)
+    assert clear < 0.05
+
+
+def test_contact_forces_are_internal_and_repel(model):
+    """No contact in the reference; the flagellum's tip put 20 nm beside the hook's middle is
+    repelled by the hook nodes it overlaps (k x overlap each, along the pair's line; the
+    pair forces sum to zero with zero torque), and a node put into the body is pushed out
+    along the body's normal with k x depth."""
+    from jaxflick.flick._model import contact_energy, contact_forces
+
+    x0 = model.rod.x_ref
+    assert float(contact_energy(model, x0)) == 0.0
+    nh = model.n_hook
+    k = float(model.contact_stiffness)
+    rsum = float(HOOK.radius) + float(FL.filament_radius)
+    tip = np.array([0.5 * float(HOOK.length), 20e-9, 0.0])
+    x = x0.at[-1].set(jnp.asarray(tip))
+    f = np.asarray(contact_forces(model, x))
+    hook = np.asarray(x0[: nh + 1])
+    d = tip - hook
+    dist = np.linalg.norm(d, axis=1)
+    over = np.maximum(rsum - dist, 0.0)
+    assert np.sum(over > 0) == 3  # the hook nodes at 40, 50 and 60 nm
+    expect = np.sum(k * over[:, None] * d / dist[:, None], 0)
+    np.testing.assert_allclose(f[-1], expect, rtol=1e-9)
+    np.testing.assert_allclose(
+        f[: nh + 1], -k * over[:, None] * d / dist[:, None], rtol=1e-9, atol=1e-30
+    )
+    np.testing.assert_allclose(np.sum(f, 0), 0.0, atol=1e-12 * np.abs(expect).max())
+    np.testing.assert_allclose(np.sum(np.cross(np.asarray(x), f), 0), 0.0, atol=1e-24)
+    # a flagellum node 5 nm inside the body's side (y = b - 5 nm, x = -a): pushed along +y
+    body = CellBody()
+    xb = x0.at[-1].set(jnp.array([-float(body.a), float(body.b) - 5e-9, 0.0]))
+    fb = contact_forces(model, xb)
+    rf = float(FL.filament_radius)
+    assert float(fb[-1, 1]) == pytest.approx(k * (5e-9 + rf), rel=1e-6)
+    assert abs(float(fb[-1, 0])) < 1e-6 * float(fb[-1, 1])
+
+
+def test_simulate_stops_where_told():
+    """`stop` ends the run at the first saved state where it fires; `stop_time` says when."""
+    m = F.flick_swimmer(
+        n_hook=10,
+        n_flagellum=4,
+        n_body=60,
+        hook_stiffness=F.ConstantStiffness(1.0 * T_MOTOR * 1e-7),
+    )
+    ts = np.linspace(0.0, 4e-5, 5)
+    sol = F.simulate(m, ts, chunk=3, stop=lambda t, v: t > 1.5e-5)
+    assert sol.ys.shape[0] == 3 and sol.ts.shape == (3,)
+    assert sol.stop_time == pytest.approx(2e-5)
+    full = F.simulate(m, ts, chunk=3)
+    assert np.isnan(full.stop_time) and full.ys.shape[0] == 5
+    np.testing.assert_allclose(sol.ys, full.ys[:3], rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.slow
+def test_hook_resolution_study():
+    """k_H = 0.25 from a 17 deg hook tilt, 2 ms (the growing wobble before a flick), with 10,
+    20 and 40 hook segments (flagellum 12, body 100): the hook and flagellum deflections of
+    20 segments are within 3 deg of 40 (measured at 2.2 ms: 24.9 vs 24.6 deg), and 10
+    segments within 6 deg. ~4 min."""
+    out = {}
+    for nh in (10, 20, 40):
+        r = F.run_flick(
+            0.25, duration=2e-3, n_save=21, resolution=(nh, 12, 100), tilt=0.3, cache=False
+        )
+        out[nh] = (r["hook_angle"], r["flagellum_angle"])
+        print(
+            nh,
+            "hook",
+            np.round(r["hook_angle"][::4], 2),
+            "flag",
+            np.round(r["flagellum_angle"][::4], 2),
+        )
+    for nh, tol in ((20, 3.0), (10, 6.0)):
+        for a, b in zip(out[nh], out[40]):
+            assert np.max(np.abs(a - b)) < tol
+
+
+@pytest.mark.slow
+def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
+    """Hook and flagellum 100x stiffer than Table I's (k_H = 18): over 1.5 ms from a straight
+    pre-twisted hook the mean swimming speed and motor rate of the simulation match the
+    rigid swimmer of the same discretization (`rigid_swimmer`, whole-mobility route) within
+    3%, and the rod stays within 0.5 deg of its reference shape. ~2 min."""
+    stiff_fl = Flagellum(EI=100 * FL.EI, GJ=100 * FL.GJ)
+    hook = Hook(EI=100 * HOOK.EI, GJ=100 * HOOK.GJ)
+    m = F.flick_swimmer(
+        flagellum=stiff_fl,
+        hook=hook,
+        n_hook=10,
+        n_flagellum=12,
+        n_body=100,
+        hook_stiffness=F.ConstantStiffness(100 * HOOK.EI),
+    )
+    ts = np.linspace(0.0, 1.5e-3, 16)
+    sol = F.simulate(m, ts, tilt=0.0)
+    rig = F.rigid_swimmer(m)
+    u = np.array(
+        [np.asarray(F.instantaneous(m, t, jnp.asarray(v))["xi"]) for t, v in zip(ts, sol.ys)]
+    )
+    w = F.motor_rate(m, sol)
+    late = ts >= 0.5e-3
+    speed = -np.mean(u[late, 0])
+    print(
+        f"speed {1e6 * speed:.2f} vs rigid {1e6 * float(rig['speed']):.2f} um/s, motor "
+        f"{np.mean(w[late]):.0f} vs {float(rig['psi_dot']):.0f} rad/s, steps {sol.num_steps}"
+    )
+    assert speed == pytest.approx(float(rig["speed"]), rel=0.03)
+    assert np.mean(w[late]) == pytest.approx(float(rig["psi_dot"]), rel=0.03)
+    hook_angle, flag_angle = F.deflection(m, sol)
+    assert np.max(hook_angle) < 0.5 and np.max(flag_angle) < 0.5

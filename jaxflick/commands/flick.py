@@ -14,9 +14,11 @@ def register(subparsers):
         description=(
             "Simulate the coupled swimmer (rigid ellipsoidal body with surface Stokeslets, "
             "hook as a Kirchhoff rod, flexible flagellum, full hydrodynamic interaction, "
-            "force- and torque-free, constant motor torque) from a slightly tilted hook, and "
-            "report the flagellum deflection and the cell's reorientation. Below the critical "
-            "k_H the hook deflection grows into a flick. Results are cached on disk."
+            "force- and torque-free, motor with a torque-speed law, steric contact) from a "
+            "tilted hook, and report the flagellum deflection, the flick (>= 60 deg) and the "
+            "cell's reorientation. Below the critical k_H the hook deflection grows into a "
+            "flick. The run ends early where the rod leaves the model's validity. Results are "
+            "cached on disk."
         ),
     )
     p.add_argument("--k-h", type=float, required=True, help="k_H = EI/(M_M L_H), in (0, 100)")
@@ -33,6 +35,26 @@ def register(subparsers):
     p.add_argument(
         "--motor-torque", type=float, default=2000e-21, help="motor torque (N m; 2000e-21)"
     )
+    p.add_argument(
+        "--motor-knee-hz",
+        type=float,
+        default=1700.0,
+        help="motor rate (Hz) up to which the torque is constant (1700)",
+    )
+    p.add_argument(
+        "--motor-zero-hz",
+        type=float,
+        default=3400.0,
+        help="motor rate (Hz) of zero torque (3400)",
+    )
+    p.add_argument(
+        "--constant-torque",
+        action="store_true",
+        help="constant motor torque at every speed (the paper's motor; no torque-speed law)",
+    )
+    p.add_argument(
+        "--tilt", type=float, default=0.05, help="initial hook deflection (rad, [0, pi/2]; 0.05)"
+    )
     p.add_argument("--body-length", type=float, default=None, help="body length (m; Table I)")
     p.add_argument("--body-width", type=float, default=None, help="body width (m; Table I)")
     p.add_argument(
@@ -45,6 +67,10 @@ def register(subparsers):
     p.add_argument("--json", type=Path, default=None, help="write the time series as JSON")
     p.add_argument("--no-cache", action="store_true", help="recompute even if cached")
     p.set_defaults(func=_main)
+
+
+def _finite_or_none(x):
+    return float(x) if x == x else None  # NaN -> null in the JSON
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -68,6 +94,9 @@ def _main(args: argparse.Namespace) -> int:
         duration=args.duration,
         n_save=args.frames,
         motor_torque=args.motor_torque,
+        motor_knee_hz=None if args.constant_torque else args.motor_knee_hz,
+        motor_zero_hz=None if args.constant_torque else args.motor_zero_hz,
+        tilt=args.tilt,
         wound_k_h=args.wound_k_h,
         t_wind=args.t_wind,
         tau=args.tau,
@@ -77,12 +106,25 @@ def _main(args: argparse.Namespace) -> int:
         cache=not args.no_cache,
     )
     fa, ro = r["flagellum_angle"], r["reorientation"]
+    t_end = float(r["ts"][-1])
+    if np.isfinite(r["flick_time"]):
+        flick = (
+            f"flick (>= 60 deg) at {1e3 * r['flick_time']:.2f} ms, reorientation then "
+            f"{r['flick_reorientation']:.1f} deg"
+        )
+    else:
+        flick = "no flick (>= 60 deg)"
     print(
         f"k_H = {args.k_h}: max flagellum deflection {np.max(fa):.1f} deg "
         f"(hook {np.max(r['hook_angle']):.1f} deg), cell reorientation {ro[-1]:.1f} deg after "
-        f"{1e3 * args.duration:.2f} ms; flick (>= 60 deg): {'yes' if np.max(fa) >= 60 else 'no'}"
+        f"{1e3 * t_end:.2f} ms; {flick}; motor up to {np.max(np.abs(r['motor_rate'])):.0f} Hz"
         f"; {r['num_steps']} steps, {r['wall_time']:.0f} s"
     )
+    if np.isfinite(r["stop_time"]):
+        print(
+            f"the run ended at {1e3 * r['stop_time']:.2f} ms of {1e3 * args.duration:.2f}: the rod "
+            "left the model's validity there (a kink or a contact the penalty did not hold)"
+        )
     if args.json is not None:
         args.json.write_text(
             json.dumps(
@@ -92,6 +134,9 @@ def _main(args: argparse.Namespace) -> int:
                     "flagellum_deflection_deg": fa.tolist(),
                     "hook_deflection_deg": r["hook_angle"].tolist(),
                     "reorientation_deg": ro.tolist(),
+                    "motor_rate_hz": r["motor_rate"].tolist(),
+                    "flick_time_s": _finite_or_none(r["flick_time"]),
+                    "stop_time_s": _finite_or_none(r["stop_time"]),
                     "body_centre_m": r["centre"].tolist(),
                 },
                 indent=1,

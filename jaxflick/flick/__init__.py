@@ -8,13 +8,17 @@ the hook base; the whole swimmer is force- and torque-free.
 Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 `ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
 `instantaneous`, `rigid_swimmer`; diagnostics `deflection`, `trajectory`, `reorientation`,
-`balance_residual`, `envelope`, `growth_rate`, `onset`; `run_flick` (one cached run end to end).
+`balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`, `motor_rate`,
+`flick_event`; `run_flick` (one cached run end to end).
 """
 
 from ._analysis import balance_residual as balance_residual
 from ._analysis import deflection as deflection
 from ._analysis import envelope as envelope
+from ._analysis import flick_event as flick_event
 from ._analysis import growth_rate as growth_rate
+from ._analysis import hook_contact as hook_contact
+from ._analysis import motor_rate as motor_rate
 from ._analysis import onset as onset
 from ._analysis import reorientation as reorientation
 from ._analysis import trajectory as trajectory
@@ -48,6 +52,9 @@ __all__ = [
     "body_forces",
     "deflection",
     "envelope",
+    "flick_event",
+    "hook_contact",
+    "motor_rate",
     "growth_rate",
     "onset",
     "reorientation",

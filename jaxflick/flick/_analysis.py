@@ -9,10 +9,12 @@ body axis at ts[0] and at each saved time, in the lab.
 
 from __future__ import annotations
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .. import mesh
 from ..rod._quat import qmat
 from ._dynamics import (
     FlickSolution,
@@ -29,6 +31,9 @@ __all__ = [
     "trajectory",
     "reorientation",
     "balance_residual",
+    "hook_contact",
+    "flick_event",
+    "motor_rate",
     "envelope",
     "growth_rate",
     "onset",
@@ -72,6 +77,59 @@ def reorientation(model: FlickSwimmer, sol: FlickSolution):
     """Angle (T,) in degrees between the body axis at ts[0] and at each saved time."""
     _, axis, _ = trajectory(model, sol)
     return _angle(axis, axis[:1])
+
+
+def hook_contact(model: FlickSwimmer, v):
+    """Whether the rod is still a rod: (curvature, clearance, wall) for one flat state v.
+
+    `curvature` = smallest radius of curvature along the hook / the hook's radius: below 1
+    the hook's inner side would be compressed to nothing (a kink). `clearance` = min over
+    node pairs farther apart along the rod than pi x their larger radius (a semicircle of
+    that radius) of distance / (r_i + r_j): below 1 the rod touches itself. `wall` = min
+    over nodes of rho_k of `contact_energy` (the body inflated by the node's radius): below
+    1 a node touches the body. With `contact_stiffness` > 0 contacts are repelled and
+    clearance and wall stay near 1; without, values below 1 are outside the model.
+    """
+    x, q = _body_rod(model, jnp.asarray(v))
+    return rod_contact(model, x, q)
+
+
+def rod_contact(model: FlickSwimmer, x, q):
+    """`hook_contact` for body-axes nodes x (N+1, 3) and frames q (N+1, 4)."""
+    rod = model.rod
+    _, kap = rod.strains(x, q)
+    nh = model.n_hook
+    bend = jnp.hypot(kap[:nh, 0] - rod.omega0[:nh, 0], kap[:nh, 1] - rod.omega0[:nh, 1])
+    curvature = 1.0 / (jnp.max(bend) * rod.radius[0] + 1e-300)
+    s = jnp.concatenate([jnp.zeros(1), jnp.cumsum(rod.ds)])
+    r = jnp.concatenate([rod.radius, rod.radius[-1:]])
+    far = jnp.abs(s[:, None] - s[None, :]) >= jnp.pi * jnp.maximum(r[:, None], r[None, :])
+    d = jnp.linalg.norm(x[:, None] - x[None, :], axis=-1) / (r[:, None] + r[None, :])
+    clearance = jnp.min(jnp.where(far, d, jnp.inf))
+    body = model.body
+    semi = jnp.stack([body.a + r, body.b + r, body.b + r], -1)
+    rho = jnp.sqrt(jnp.sum(((x - mesh.body_center(body, model.gap)) / semi) ** 2, -1))
+    wall = jnp.min(jnp.where(s > 2 * r, rho, jnp.inf))
+    return float(curvature), float(clearance), float(wall)
+
+
+@eqx.filter_jit
+def _motor_rates(model, ts, ys):
+    return jax.lax.map(lambda tv: instantaneous(model, tv[0], tv[1])["psi_dot"], (ts, ys))
+
+
+def motor_rate(model: FlickSwimmer, sol: FlickSolution):
+    """Motor rate psi_dot (T,) in rad/s, relative to the body, at the saved states."""
+    return np.asarray(_motor_rates(model, jnp.asarray(sol.ts), jnp.asarray(sol.ys)))
+
+
+def flick_event(ts, flagellum_angle, reorientation, threshold: float = 60.0):
+    """First time (s) the flagellum deflection reaches `threshold` degrees (the issue's flick
+    criterion) and the body's reorientation (deg) then; (nan, nan) when it never does."""
+    hit = np.flatnonzero(np.asarray(flagellum_angle) >= threshold)
+    if hit.size == 0:
+        return float("nan"), float("nan")
+    return float(np.asarray(ts)[hit[0]]), float(np.asarray(reorientation)[hit[0]])
 
 
 def balance_residual(model: FlickSwimmer, t, v):

@@ -12,8 +12,9 @@ At each instant, in body axes (`_model` module doc), with L_e the elastic loads 
 (xi = (U, W), l_0, psi_dot) solve 13 linear equations:
   force- and torque-free swimmer:  R_b xi + (P^T - G^T)(L_e + E_0 l_0) = 0      (6)
   node 0 moves with the joint:    G_0 xi + M_eff[0, :](L_e + E_0 l_0) = xi + psi_dot e_w   (6)
-  motor torque on the hook base:  e_w . l_0 - e_w . m_0^elastic = T_motor      (1)
-with e_w = (0, 0, 0, 1, 0, 0). Then [u; w] = G xi + M_eff L for all nodes.
+  motor torque on the hook base:  e_w . l_0 - e_w . m_0^elastic = T(psi_dot)   (1)
+with e_w = (0, 0, 0, 1, 0, 0) and T the motor's torque-speed law (`FlickSwimmer.motor_torque_at`;
+constant by default, as the paper). Then [u; w] = G xi + M_eff L for all nodes.
 Time stepping: the ROS2 W-method of `jaxflick.rod._stepper` with the hydrodynamic matrices
 frozen in the Jacobian (one evaluation of the matrices per f evaluation).
 """
@@ -31,7 +32,14 @@ from .._validate import check_range
 from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
 from ..rod._stepper import ros2_solve
 from ..stokes._resistance import rigid_modes, rigid_node_modes
-from ._model import FlickSwimmer, _rod_body, full_mobility, hydro_matrices, sub_points
+from ._model import (
+    FlickSwimmer,
+    _rod_body,
+    contact_forces,
+    full_mobility,
+    hydro_matrices,
+    sub_points,
+)
 
 __all__ = [
     "FlickSolution",
@@ -117,8 +125,14 @@ def initial_state(model: FlickSwimmer, tilt=0.0, azimuth=0.0, *, pretwist: bool 
     return pack(jnp.zeros(3), jnp.array([1.0, 0, 0, 0]), 0.0, x[1:], q[1:])
 
 
-def _solve_joint(mats, g, m, t_motor):
-    """The 13 x 13 system of the module doc: (xi, l_0, psi_dot) and all node loads L."""
+def _solve_joint(model, mats, g, m):
+    """The 13 x 13 system of the module doc: (xi, l_0, psi_dot) and all node loads L.
+
+    With a torque-speed law the torque row reads e_w . l_0 - m_0x = T(psi_dot); T is
+    piecewise linear, so the constant-torque solve is kept when its motor rate is below the
+    knee and the solve with the linear branch is taken otherwise (psi_dot grows with the
+    torque, so exactly one branch is consistent and the choice is continuous).
+    """
     le = jnp.concatenate([g, m], 1).at[0].set(0.0).reshape(-1)
     e_w = jnp.zeros(6).at[3].set(1.0)
     pg = mats.p_t - mats.g.T  # (6, 6n)
@@ -129,8 +143,17 @@ def _solve_joint(mats, g, m, t_motor):
     a = a.at[6:12, 6:12].set(mats.m_eff[:6, :6])
     a = a.at[6:12, 12].set(-e_w)
     a = a.at[12, 6:12].set(e_w)
-    b = jnp.concatenate([-pg @ le, -mats.m_eff[:6] @ le, jnp.atleast_1d(t_motor + m[0, 0])])
+    b = jnp.concatenate(
+        [-pg @ le, -mats.m_eff[:6] @ le, jnp.atleast_1d(model.motor_torque + m[0, 0])]
+    )
     z = jnp.linalg.solve(a, b)
+    if model.motor_knee is not None:
+        t0, knee, zero = model.motor_torque, model.motor_knee, model.motor_zero_speed
+        slope = jnp.abs(t0) / (zero - knee)  # -dT/dpsi_dot, in the driven sense
+        z_lin = jnp.linalg.solve(
+            a.at[12, 12].set(slope), b.at[12].set(t0 * zero / (zero - knee) + m[0, 0])
+        )
+        z = jnp.where(jnp.sign(t0) * z[12] > knee, z_lin, z)
     xi, l0, psidot = z[:6], z[6:12], z[12]
     loads = le.at[:6].set(l0)
     return xi, psidot, loads
@@ -144,7 +167,8 @@ def instantaneous(model: FlickSwimmer, t, v, mats=None):
     x, q = body_frame_rod(model, psi, y, p)
     mats = hydro_matrices(model, x) if mats is None else mats
     g, m = model.rod_at(t).loads(x, q)
-    xi, psidot, loads = _solve_joint(mats, g, m, model.motor_torque)
+    g = g + contact_forces(model, x)
+    xi, psidot, loads = _solve_joint(model, mats, g, m)
     vel = (mats.g @ xi + mats.m_eff @ loads).reshape(-1, 6)
     return dict(
         xi=xi,
@@ -228,13 +252,15 @@ def _integrate(model, t0, v0, ts, rtol, atol, dt0, dt_max, max_steps):
 
 class FlickSolution(eqx.Module):
     """Saved states: `ts` (T,) s, `ys` (T, n_state) flat states (see `unpack`), step counts
-    `num_steps`, `num_rejected`, and `wall_time` (s, host) of the run."""
+    `num_steps`, `num_rejected`, `wall_time` (s, host) of the run, and `stop_time` (s, the
+    saved time at which `simulate`'s `stop` fired and the run ended; nan if it did not)."""
 
     ts: np.ndarray
     ys: np.ndarray
     num_steps: int
     num_rejected: int
     wall_time: float
+    stop_time: float = float("nan")
 
 
 def simulate(
@@ -249,6 +275,7 @@ def simulate(
     dt_max: float = 1e-4,
     max_steps: int = 20_000,
     chunk: int = 10,
+    stop=None,
     progress: bool = False,
 ) -> FlickSolution:
     """Integrate the swimmer over the save times `ts` (s, strictly increasing).
@@ -257,8 +284,10 @@ def simulate(
     tilt)`), `tilt` (initial hook deflection, rad, in [0, pi/2]), `rtol`/`atol` (step
     control; atol in micrometres for positions, 0.1 x for hook nodes), `dt0`, `dt_max` (s),
     `max_steps` (attempts per chunk), `chunk` (save times per compiled call; progress is
-    reported between chunks), `progress` (tqdm bar).
-    **Returns:** `FlickSolution`.
+    reported between chunks), `stop` (optional `stop(t, v) -> bool`, checked at every saved
+    state after each chunk: the run ends at the first saved state where it is true, e.g.
+    when the hook touches itself, `hook_contact`), `progress` (tqdm bar).
+    **Returns:** `FlickSolution` (`ts` and `ys` end at the stop).
     """
     ts = np.asarray(ts, dtype=float)
     if ts.ndim != 1 or ts.size < 2 or np.any(np.diff(ts) <= 0):
@@ -278,6 +307,7 @@ def simulate(
 
         bar = tqdm(total=ts.size - 1, desc="flick", unit="save", leave=False)
     i = 0
+    stop_time = float("nan")
     while i < ts.size - 1:
         seg = ts[i : min(i + int(chunk), ts.size - 1) + 1]
         ys, st = _integrate(
@@ -299,17 +329,25 @@ def simulate(
         ys = np.asarray(ys)
         if not np.all(np.isfinite(ys)):
             raise FloatingPointError(f"flick.simulate: non-finite state after t = {seg[0]:.3e} s")
+        steps += int(st["accepted"])
+        rej += int(st["rejected"])
+        fired = [j for j, (t, y) in enumerate(zip(seg[1:], ys)) if stop(t, y)] if stop else []
+        if fired:
+            out.extend(ys[: fired[0] + 1])
+            stop_time = float(seg[1 + fired[0]])
+            break
         out.extend(ys)
         v = jnp.asarray(ys[-1])
         h = float(st["h_next"])
-        steps += int(st["accepted"])
-        rej += int(st["rejected"])
         i += seg.size - 1
         if bar is not None:
             bar.update(seg.size - 1)
     if bar is not None:
         bar.close()
-    return FlickSolution(ts, np.stack(out), steps, rej, time.perf_counter() - t_start)
+    ys = np.stack(out)
+    return FlickSolution(
+        ts[: ys.shape[0]], ys, steps, rej, time.perf_counter() - t_start, stop_time
+    )
 
 
 def rigid_swimmer(model: FlickSwimmer, x=None):

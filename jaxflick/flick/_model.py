@@ -39,7 +39,15 @@ from ..stokes._kernels import dipole, rotlet, stokeslet
 from ..stokes._resistance import rigid_modes, rigid_node_modes
 from ._stiffness import AbstractHookStiffness, ConstantStiffness
 
-__all__ = ["FlickSwimmer", "flick_swimmer", "swimmer_rod", "hydro_matrices", "full_mobility"]
+__all__ = [
+    "FlickSwimmer",
+    "flick_swimmer",
+    "swimmer_rod",
+    "hydro_matrices",
+    "full_mobility",
+    "contact_energy",
+    "contact_forces",
+]
 
 
 class FlickSwimmer(eqx.Module):
@@ -50,8 +58,10 @@ class FlickSwimmer(eqx.Module):
     (n_b, 3) and `body_eps` (n_b,) in body axes, `body_inverse` (3 n_b, 3 n_b) = A_bb^{-1}
     (N s/m), `node_eps` (N+1,), `viscosity`, `motor_torque` (N m, the torque the motor puts
     on the hook base about +x; > 0 spins the flagellum about +x relative to the body: a
-    forward run), `hook_stiffness` (EI(t)), `hook_twist_ratio`
-    (GJ / EI of the hook), `body` (the CellBody), `gap`.
+    forward run; below the knee of the torque-speed law), `motor_knee`, `motor_zero_speed`
+    (static, rad/s or None: the torque-speed law, `motor_torque_at`), `hook_stiffness`
+    (EI(t)), `hook_twist_ratio` (GJ / EI of the hook), `body` (the CellBody), `gap`,
+    `contact_stiffness` (N/m, the steric penalty of `contact_energy`; 0: none).
     """
 
     rod: Rod
@@ -63,10 +73,13 @@ class FlickSwimmer(eqx.Module):
     node_eps: jnp.ndarray
     viscosity: jnp.ndarray
     motor_torque: jnp.ndarray
+    motor_knee: float | None = eqx.field(static=True)
+    motor_zero_speed: float | None = eqx.field(static=True)
     hook_stiffness: AbstractHookStiffness
     hook_twist_ratio: jnp.ndarray
     body: CellBody
     gap: jnp.ndarray
+    contact_stiffness: jnp.ndarray
 
     @property
     def n_nodes(self) -> int:
@@ -84,6 +97,20 @@ class FlickSwimmer(eqx.Module):
                 jnp.where(hook, self.hook_twist_ratio * ei, self.rod.GJ),
             ),
         )
+
+    def motor_torque_at(self, psi_dot):
+        """Motor torque (N m) at motor rate `psi_dot` (rad/s, relative to the body).
+
+        Constant (`motor_torque`, the paper's "nearly constant motor torque") up to the knee
+        speed, then falling linearly to zero at `motor_zero_speed` and negative beyond (a
+        motor driven faster than its zero-torque speed resists); constant at every speed
+        when `motor_knee` is None. Speeds count in the sense `motor_torque` drives.
+        """
+        if self.motor_knee is None:
+            return self.motor_torque + 0.0 * psi_dot
+        w = jnp.sign(self.motor_torque) * psi_dot
+        slope = (w - self.motor_knee) / (self.motor_zero_speed - self.motor_knee)
+        return self.motor_torque * (1.0 - jnp.maximum(slope, 0.0))
 
     def k_h(self, t=0.0):
         """k_H = EI / (|M_M| L_H) of the hook at time t (paper §II.B)."""
@@ -138,6 +165,8 @@ def flick_swimmer(
     fluid: Fluid | None = None,
     *,
     motor_torque: float = 2000e-21,
+    motor_knee: float | None = None,
+    motor_zero_speed: float | None = None,
     hook_stiffness: AbstractHookStiffness | None = None,
     n_hook: int = 10,
     n_flagellum: int = 30,
@@ -146,17 +175,22 @@ def flick_swimmer(
     eps_factor: float = 1.65,
     body_eps_ratio: float = 0.35,
     gap: float = 0.0,
+    contact_stiffness: float = 0.2,
 ) -> FlickSwimmer:
     """Build the coupled swimmer (module doc); defaults Table I, hook EI = hook.EI.
 
     **Arguments:** `body`, `flagellum`, `hook`, `fluid` (defaults: Table I), `motor_torque`
-    (N m, > 0: forward run; |M_M| in [1e-21, 1e-16]), `hook_stiffness` (default
+    (N m, > 0: forward run; |M_M| in [1e-21, 1e-16]), `motor_knee` and `motor_zero_speed`
+    (rad/s, 0 < knee < zero speed <= 1e8, both or neither: the torque-speed law of
+    `FlickSwimmer.motor_torque_at`; default: constant torque), `hook_stiffness` (default
     `ConstantStiffness(hook.EI)`), `n_hook` (>= 10 recommended; >= 1), `n_flagellum` (>= 2),
     `n_body` (>= 50 body points), `n_sub` (quadrature points per rod node, default: enough
     that their spacing is <= the flagellum's eps), `eps_factor` (rod blob / filament radius,
     in [0.5, 10]; 1.65 matches slender-body drag, tests/test_flick.py),
     `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
-    in [0, L_H]).
+    in [0, L_H]), `contact_stiffness` (N/m, in [0, 100]: steric repulsion of the rod from
+    itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN, ten
+    times the motor torque over the hook radius, push a node only 1 nm into contact).
     **Returns:** `FlickSwimmer`.
     """
     body = CellBody() if body is None else body
@@ -167,6 +201,21 @@ def flick_swimmer(
     check_range("eps_factor", eps_factor, low=0.5, low_inclusive=True, high=10.0)
     check_range("body_eps_ratio", body_eps_ratio, high=2.0)
     check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
+    check_range("contact_stiffness", contact_stiffness, low_inclusive=True, high=100.0, unit="N/m")
+    if (motor_knee is None) != (motor_zero_speed is None):
+        raise ValueError(
+            f"motor_knee = {motor_knee} and motor_zero_speed = {motor_zero_speed}: give both "
+            "(a torque-speed law) or neither (constant torque)"
+        )
+    if motor_knee is not None:
+        check_range("motor_zero_speed", motor_zero_speed, high=1e8, unit="rad/s")
+        check_range(
+            "motor_knee",
+            motor_knee,
+            high=float(motor_zero_speed),
+            high_inclusive=False,
+            unit="rad/s",
+        )
     if int(n_body) < 50:
         raise ValueError(f"n_body = {n_body} is invalid: need >= 50 body points")
     hook_stiffness = ConstantStiffness(hook.EI) if hook_stiffness is None else hook_stiffness
@@ -192,11 +241,44 @@ def flick_swimmer(
         node_eps=node_eps,
         viscosity=jnp.asarray(fluid.viscosity),
         motor_torque=jnp.asarray(float(motor_torque)),
+        motor_knee=None if motor_knee is None else float(motor_knee),
+        motor_zero_speed=None if motor_zero_speed is None else float(motor_zero_speed),
         hook_stiffness=hook_stiffness,
         hook_twist_ratio=jnp.asarray(float(hook.GJ) / float(hook.EI)),
         body=body,
         gap=jnp.asarray(float(gap)),
+        contact_stiffness=jnp.asarray(float(contact_stiffness)),
     )
+
+
+def contact_energy(model: FlickSwimmer, x):
+    """Steric penalty (J) keeping the rod out of itself and out of the body (body axes, m).
+
+    E = k/2 [sum over node pairs farther apart along the rod than pi x their larger radius
+    (closer pairs are neighbours on a bent rod, not contacts) of max(0, r_i + r_j - d_ij)^2
+    + sum over nodes k with s_k > 2 r_k (the hook's root sits in the body) of
+    max(0, (1 - rho_k) (b + r_k))^2], rho_k = |D^-1 (x_k - c)|, D = diag(a, b, b) + r_k, c
+    the body centre: the body inflated by the node's radius. Central pair forces, so the
+    contact loads are internal: the swimmer stays force- and torque-free.
+    """
+    rod = model.rod
+    s = jnp.concatenate([jnp.zeros(1), jnp.cumsum(rod.ds)])
+    r = jnp.concatenate([rod.radius, rod.radius[-1:]])
+    far = jnp.abs(s[:, None] - s[None, :]) >= jnp.pi * jnp.maximum(r[:, None], r[None, :])
+    dx = x[:, None, :] - x[None, :, :]
+    d = jnp.sqrt(jnp.sum(dx**2, -1) + 1e-30)
+    pair = jnp.where(far, jnp.maximum(r[:, None] + r[None, :] - d, 0.0), 0.0)
+    a, b = model.body.a, model.body.b
+    c = mesh.body_center(model.body, model.gap)
+    semi = jnp.stack([a + r, b + r, b + r], -1)
+    rho = jnp.sqrt(jnp.sum(((x - c) / semi) ** 2, -1))
+    wall = jnp.where(s > 2 * r, jnp.maximum(1.0 - rho, 0.0) * (b + r), 0.0)
+    return 0.5 * model.contact_stiffness * (0.5 * jnp.sum(pair**2) + jnp.sum(wall**2))
+
+
+def contact_forces(model: FlickSwimmer, x):
+    """Contact forces (N+1, 3) on the rod nodes, -grad `contact_energy` (N)."""
+    return -jax.grad(lambda xx: contact_energy(model, xx))(x)
 
 
 def sub_points(x, ds, n_sub: int):

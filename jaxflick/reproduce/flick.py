@@ -1,12 +1,18 @@
 """Reproduce stage `flick` (beyond the paper): the coupled body + flexible hook + flagellum.
 
-Runs `jaxflick.flick.run_flick` from a 2.9 deg hook tilt. Full mode: k_H = 0.35, 0.45, 0.55,
-0.7 for 15 ms each (~17 revolutions), the growth rate of the hook-deflection amplitude of
-each and the onset k_H where it changes sign (compared with the linearized k_H*), plus an
-unwound-like soft hook (k_H = 0.18, EI_u at 2000 pN nm) up to 0.4 ms, before the hook
-collapse our model shows at ~0.45 ms (issue 8 note). Writes the hook-deflection figure, the
-trajectory and a movie of the first run. Quick mode: a 0.3 ms stiff-hook (k_H = 1) window at
-the quick resolution (a check that the coupled model runs; no flick).
+Runs `jaxflick.flick.run_flick` (torque-speed motor law, steric contact, runs end where the
+rod leaves the model's validity). Full mode:
+- onset: k_H = 0.35, 0.45, 0.55, 0.7 for 15 ms each (~17 revolutions) from a 2.9 deg hook
+  tilt, the growth rate of the hook-deflection amplitude of each and the onset k_H where it
+  changes sign (compared with the linearized k_H*);
+- flicks: k_H = FLICK_KS from a 17 deg hook tilt for 15 ms at the quick resolution (cost),
+  with the first time the flagellum deflection reaches 60 deg and the body's
+  reorientation then;
+- the reorientation against body size (k_H = 0.25, body lengths BODY_LENGTHS);
+- winding: k_H = 0.25 stiffening toward the wound hook's k_H = 1.1 (EI_w at 2000 pN nm).
+Writes the flick deflection figure, the onset figure, the trajectory, the reorientation
+figure and a movie of the k_H = 0.25 flick. Quick mode: a 0.3 ms stiff-hook (k_H = 1)
+window at the quick resolution (a check that the coupled model runs; no flick).
 """
 
 from __future__ import annotations
@@ -15,41 +21,69 @@ from pathlib import Path
 
 import numpy as np
 
-SOFT, STIFF = 0.18, 1.0
-ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # full mode: 15 ms each, growth rate of the hook amplitude
+STIFF = 1.0
+ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplitude
+FLICK_KS = (0.25, 0.3)  # from a large tilt, until the flick
+FLICK_TILT = 0.3  # rad (17 deg)
+FLICK_DURATION = 15e-3
+FLICK_RESOLUTION = "quick"  # (20, 12, 100): ~5 min per 15 ms run on one core
+BODY_LENGTHS = (2.4e-6, 3.2e-6, 4.0e-6)  # reorientation against body size, k_H = 0.25
+WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
+
+
+def _summary(r, dur):
+    fa = r["flagellum_angle"]
+    return dict(
+        duration_ms=1e3 * dur,
+        simulated_ms=1e3 * float(r["ts"][-1]),
+        max_flagellum_deflection_deg=float(np.max(fa)),
+        max_hook_deflection_deg=float(np.max(r["hook_angle"])),
+        final_reorientation_deg=float(r["reorientation"][-1]),
+        flick=bool(np.isfinite(r["flick_time"])),
+        flick_time_ms=1e3 * r["flick_time"],
+        flick_reorientation_deg=r["flick_reorientation"],
+        max_motor_rate_hz=float(np.max(np.abs(r["motor_rate"]))),
+        stopped_invalid_ms=1e3 * r["stop_time"],
+        steps=r["num_steps"],
+        wall_time_s=r["wall_time"],
+    )
 
 
 def run(out: Path, quick: bool) -> dict:
     from ..flick import growth_rate, onset, run_flick
-    from ..plots._flick import fig_flick_deflection, fig_flick_trajectory, write_run_movie
+    from ..params import CellBody
+    from ..plots._flick import (
+        fig_flick_deflection,
+        fig_flick_reorientation,
+        fig_flick_trajectory,
+        write_run_movie,
+    )
 
     out = Path(out)
+    resolution = "quick" if quick else "default"
+    summary, rates, result = {}, {}, {}
     if quick:
-        cases = [(STIFF, 0.3e-3, 7)]
-        resolution = "quick"
+        r = run_flick(STIFF, duration=0.3e-3, n_save=7, resolution=resolution)
+        summary[f"k_h_{STIFF:g}"] = _summary(r, 0.3e-3)
+        shown = [dict(k_h=STIFF, ts=r["ts"], angle=r["flagellum_angle"])]
+        movie_run, movie_title = r, f"k_H = {STIFF:g}"
     else:
-        cases = [(k, 15e-3, 61) for k in ONSET_KS] + [(SOFT, 0.4e-3, 9)]
-        resolution = "default"
-    runs, summary, rates = [], {}, {}
-    for k_h, dur, n_save in cases:
-        r = run_flick(k_h, duration=dur, n_save=n_save, resolution=resolution)
-        runs.append(dict(k_h=k_h, ts=r["ts"], angle=r["hook_angle"], r=r))
-        summary[f"k_h_{k_h:g}"] = dict(
-            duration_ms=1e3 * dur,
-            max_flagellum_deflection_deg=float(np.max(r["flagellum_angle"])),
-            max_hook_deflection_deg=float(np.max(r["hook_angle"])),
-            final_reorientation_deg=float(r["reorientation"][-1]),
-            flick=bool(np.max(r["flagellum_angle"]) >= 60.0),
-            steps=r["num_steps"],
-            wall_time_s=r["wall_time"],
-        )
-        if dur >= 10e-3:
+        onset_shown = []
+        for k_h in ONSET_KS:
+            r = run_flick(k_h, duration=15e-3, n_save=61, resolution=resolution)
+            summary[f"k_h_{k_h:g}"] = _summary(r, 15e-3)
+            onset_shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["hook_angle"]))
             rates[k_h] = growth_rate(r["ts"], r["hook_angle"])
             summary[f"k_h_{k_h:g}"]["growth_rate_per_s"] = rates[k_h]
-    result = {}
-    k_on = float("nan")
-    if rates:
         k_on = onset(list(rates), list(rates.values()))
+        fig = fig_flick_deflection(
+            onset_shown,
+            onset=k_on,
+            note="15 ms from a 2.9 deg hook tilt, resolution (hook, flagellum, body) = "
+            f"{r['resolution']}",
+            ylabel="hook deflection (deg)",
+        )
+        fig.savefig(out / "fig_flick_onset.png", dpi=150)
         result["onset_k_h"] = dict(
             ours=k_on,
             paper=0.552,
@@ -60,34 +94,92 @@ def run(out: Path, quick: bool) -> dict:
                 + ", sign change interpolated) vs the paper's linearized k_H* (ours 0.550)"
             ),
         )
-    note = f"resolution (hook, flagellum, body) = {runs[0]['r']['resolution']}"
+        shown, flicks = [], {}
+        for k_h in FLICK_KS:
+            r = run_flick(
+                k_h,
+                duration=FLICK_DURATION,
+                n_save=151,
+                resolution=FLICK_RESOLUTION,
+                tilt=FLICK_TILT,
+            )
+            flicks[k_h] = r
+            summary[f"flick_k_h_{k_h:g}"] = _summary(r, FLICK_DURATION)
+            shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["flagellum_angle"]))
+        wound = run_flick(
+            0.25,
+            duration=FLICK_DURATION,
+            n_save=151,
+            resolution=FLICK_RESOLUTION,
+            tilt=FLICK_TILT,
+            wound_k_h=WOUND_K_H,
+            tau=2e-3,
+        )
+        summary["winding_0.25_to_1.1_tau_2ms"] = _summary(wound, FLICK_DURATION)
+        shown.append(
+            dict(
+                k_h=0.2501,
+                ts=wound["ts"],
+                angle=wound["flagellum_angle"],
+                label=(f"$k_H$ = 0.25 -> {WOUND_K_H:g} (winding, tau = 2 ms)"),
+            )
+        )
+        reo = []
+        for length in BODY_LENGTHS:
+            body = CellBody(length=length)
+            r = (
+                flicks[0.25]
+                if np.isclose(length, float(CellBody().length))
+                else run_flick(
+                    0.25,
+                    duration=FLICK_DURATION,
+                    n_save=151,
+                    resolution=FLICK_RESOLUTION,
+                    tilt=FLICK_TILT,
+                    body=body,
+                )
+            )
+            s = _summary(r, FLICK_DURATION)
+            summary[f"body_{1e6 * length:.1f}um_k_h_0.25"] = s
+            reo.append(s["flick_reorientation_deg"] if s["flick"] else s["final_reorientation_deg"])
+        fig = fig_flick_reorientation(
+            BODY_LENGTHS,
+            reo,
+            note="k_H = 0.25 from a 17 deg tilt; reorientation when the flagellum reaches 60 "
+            "deg (or at the end of the valid run where it does not)",
+        )
+        fig.savefig(out / "fig_flick_reorientation.png", dpi=150)
+        result["reorientation_vs_body_length"] = dict(
+            body_length_um=[1e6 * x for x in BODY_LENGTHS], reorientation_deg=reo
+        )
+        movie_run, movie_title = flicks[FLICK_KS[1]], f"k_H = {FLICK_KS[1]:g}"
+    note = f"resolution (hook, flagellum, body) = {movie_run['resolution']}"
     if quick:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
-    shown = [r for r in runs if r["ts"][-1] >= 1e-3] or runs
-    fig = fig_flick_deflection(
-        shown, onset=k_on, k_star=None, note=note, ylabel="hook deflection (deg)"
-    )
+    else:
+        note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt"
+    fig = fig_flick_deflection(shown, onset=result.get("onset_k_h", {}).get("ours"), note=note)
     fig.savefig(out / "fig_flick_deflection.png", dpi=150)
-    first = runs[0]["r"]
-    k_first = runs[0]["k_h"]
     fig = fig_flick_trajectory(
-        first["centre"],
-        first["axis"],
-        first["ts"],
-        title=f"k_H = {k_first:g}: body-centre trajectory",
+        movie_run["centre"],
+        movie_run["axis"],
+        movie_run["ts"],
+        title=f"{movie_title}: body-centre trajectory",
     )
     fig.savefig(out / "fig_flick_trajectory.png", dpi=150)
     movie = out / "movie_flick.gif"
-    write_run_movie(movie, first, title=f"k_H = {k_first:g}")
+    write_run_movie(movie, movie_run, title=movie_title)
+    figures = ["fig_flick_deflection.png", "fig_flick_trajectory.png"]
+    if not quick:
+        figures += ["fig_flick_onset.png", "fig_flick_reorientation.png"]
     result.update(
         runs=summary,
-        resolution=list(first["resolution"]),
-        figures=["fig_flick_deflection.png", "fig_flick_trajectory.png"],
+        resolution=list(movie_run["resolution"]),
+        figures=figures,
         movies=[movie.name],
         note=(
-            "beyond the paper: no flick (>= 60 deg) is simulated yet: below the onset the "
-            "amplitude grows slowly, and the soft hook (k_H = 0.18) collapses at ~0.45 ms; "
-            "reorientation against body size not computed (issue 8)"
+            "beyond the paper; runs end where the rod leaves the model's validity "
+            "(flick.hook_contact); see the issue 8 note for the soft-hook behaviour"
         ),
     )
     return result
