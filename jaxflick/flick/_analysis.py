@@ -14,7 +14,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .. import mesh
 from ..rod._quat import qmat
 from ._dynamics import (
     FlickSolution,
@@ -24,7 +23,7 @@ from ._dynamics import (
     lab_rod,
     unpack,
 )
-from ._model import FlickSwimmer
+from ._model import FlickSwimmer, body_level, contact_pairs
 
 __all__ = [
     "deflection",
@@ -101,15 +100,10 @@ def rod_contact(model: FlickSwimmer, x, q):
     nh = model.n_hook
     bend = jnp.hypot(kap[:nh, 0] - rod.omega0[:nh, 0], kap[:nh, 1] - rod.omega0[:nh, 1])
     curvature = 1.0 / (jnp.max(bend) * rod.radius[0] + 1e-300)
-    s = jnp.concatenate([jnp.zeros(1), jnp.cumsum(rod.ds)])
-    r = jnp.concatenate([rod.radius, rod.radius[-1:]])
-    far = jnp.abs(s[:, None] - s[None, :]) >= jnp.pi * jnp.maximum(r[:, None], r[None, :])
+    s, r, far = contact_pairs(model)
     d = jnp.linalg.norm(x[:, None] - x[None, :], axis=-1) / (r[:, None] + r[None, :])
     clearance = jnp.min(jnp.where(far, d, jnp.inf))
-    body = model.body
-    semi = jnp.stack([body.a + r, body.b + r, body.b + r], -1)
-    rho = jnp.sqrt(jnp.sum(((x - mesh.body_center(body, model.gap)) / semi) ** 2, -1))
-    wall = jnp.min(jnp.where(s > 2 * r, rho, jnp.inf))
+    wall = jnp.min(jnp.where(s > 2 * r, body_level(model, x, r), jnp.inf))
     return float(curvature), float(clearance), float(wall)
 
 

@@ -352,7 +352,8 @@ def simulate(
 
 def rigid_swimmer(model: FlickSwimmer, x=None):
     """The swimmer with a rigid hook + flagellum (shape x (N+1, 3), default the reference),
-    from the whole mobility (independent of `instantaneous`'s Schur-complement route).
+    from the whole mobility (independent of `instantaneous`'s Schur-complement route), at
+    the constant torque `motor_torque` (no torque-speed law, no contact).
 
     Unknowns: body (U, W) and the spin rate psi_dot of the rod about the body's x axis;
     R7 [xi; psi_dot] = [0; T_motor] with R7 = [K, S]^T A^{-1} [K, S] (K rigid modes of all

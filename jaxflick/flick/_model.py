@@ -251,28 +251,38 @@ def flick_swimmer(
     )
 
 
-def contact_energy(model: FlickSwimmer, x):
-    """Steric penalty (J) keeping the rod out of itself and out of the body (body axes, m).
-
-    E = k/2 [sum over node pairs farther apart along the rod than pi x their larger radius
-    (closer pairs are neighbours on a bent rod, not contacts) of max(0, r_i + r_j - d_ij)^2
-    + sum over nodes k with s_k > 2 r_k (the hook's root sits in the body) of
-    max(0, (1 - rho_k) (b + r_k))^2], rho_k = |D^-1 (x_k - c)|, D = diag(a, b, b) + r_k, c
-    the body centre: the body inflated by the node's radius. Central pair forces, so the
-    contact loads are internal: the swimmer stays force- and torque-free.
-    """
+def contact_pairs(model: FlickSwimmer):
+    """Node arclengths s (N+1,), radii r (N+1,) and the (N+1, N+1) mask of node pairs that
+    can touch: farther apart along the rod than pi x their larger radius (closer pairs are
+    neighbours on a bent rod, not contacts)."""
     rod = model.rod
     s = jnp.concatenate([jnp.zeros(1), jnp.cumsum(rod.ds)])
     r = jnp.concatenate([rod.radius, rod.radius[-1:]])
     far = jnp.abs(s[:, None] - s[None, :]) >= jnp.pi * jnp.maximum(r[:, None], r[None, :])
-    dx = x[:, None, :] - x[None, :, :]
-    d = jnp.sqrt(jnp.sum(dx**2, -1) + 1e-30)
+    return s, r, far
+
+
+def body_level(model: FlickSwimmer, x, r):
+    """rho_k = |D^-1 (x_k - c)| (N+1,), D = diag(a, b, b) + r_k, c the body centre: < 1 where
+    node k (radius r_k) overlaps the body."""
+    body = model.body
+    semi = jnp.stack([body.a + r, body.b + r, body.b + r], -1)
+    return jnp.sqrt(jnp.sum(((x - mesh.body_center(body, model.gap)) / semi) ** 2, -1))
+
+
+def contact_energy(model: FlickSwimmer, x):
+    """Steric penalty (J) keeping the rod out of itself and out of the body (body axes, m).
+
+    E = k/2 [sum over the pairs of `contact_pairs` of max(0, r_i + r_j - d_ij)^2 + sum over
+    nodes with s_k > 2 r_k (the hook's root sits in the body) of max(0, (1 - rho_k) (b +
+    r_k))^2], rho_k of `body_level`: the body inflated by the node's radius. Central pair
+    forces, so the contact loads are internal: the swimmer stays force- and torque-free.
+    """
+    s, r, far = contact_pairs(model)
+    d = jnp.sqrt(jnp.sum((x[:, None, :] - x[None, :, :]) ** 2, -1) + 1e-30)
     pair = jnp.where(far, jnp.maximum(r[:, None] + r[None, :] - d, 0.0), 0.0)
-    a, b = model.body.a, model.body.b
-    c = mesh.body_center(model.body, model.gap)
-    semi = jnp.stack([a + r, b + r, b + r], -1)
-    rho = jnp.sqrt(jnp.sum(((x - c) / semi) ** 2, -1))
-    wall = jnp.where(s > 2 * r, jnp.maximum(1.0 - rho, 0.0) * (b + r), 0.0)
+    rho = body_level(model, x, r)
+    wall = jnp.where(s > 2 * r, jnp.maximum(1.0 - rho, 0.0) * (model.body.b + r), 0.0)
     return 0.5 * model.contact_stiffness * (0.5 * jnp.sum(pair**2) + jnp.sum(wall**2))
 
 

@@ -35,7 +35,7 @@ def fig_flick_deflection(
     ax.set_title(title, fontsize=8)
     ax.legend(fontsize=7)
     if note:
-        fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3", va="bottom")
+        ax.text(0.99, 0.01, note, transform=ax.transAxes, fontsize=5.5, color="0.3", ha="right")
     return fig
 
 
@@ -68,16 +68,23 @@ def fig_flick_trajectory(centre, axis, ts, *, title=""):
     return fig
 
 
-def fig_flick_reorientation(body_lengths, angles, *, note=""):
-    """Cell reorientation angle (deg) against body length (m). **Returns:** `Figure`."""
+def fig_flick_reorientation(body_lengths, angles, *, flicked=None, note=""):
+    """Cell reorientation angle (deg) against body length (m); `flicked` (bool per point):
+    filled where the run reached the flick, open where the value is the run's last.
+    **Returns:** `Figure`."""
     fig = Figure(figsize=(4.6, 3.4), constrained_layout=True)
     ax = fig.add_subplot()
-    ax.plot(1e6 * np.asarray(body_lengths), angles, "o-", color="C2")
+    x = 1e6 * np.asarray(body_lengths)
+    y = np.asarray(angles, float)
+    ax.plot(x, y, "-", color="C2")
+    done = np.ones(len(x), bool) if flicked is None else np.asarray(flicked, bool)
+    ax.plot(x[done], y[done], "o", color="C2", label="at the flick (60 deg)")
+    if not np.all(done):
+        ax.plot(x[~done], y[~done], "o", mfc="white", color="C2", label="no flick: end of run")
+    ax.legend(fontsize=7)
     ax.set_xlabel(r"body length ($\mu$m)")
     ax.set_ylabel("reorientation angle (deg)")
-    ax.set_title("Reorientation by a simulated flick", fontsize=8)
-    if note:
-        fig.text(0.01, 0.005, note, fontsize=5.5, color="0.3", va="bottom")
+    ax.set_title("Reorientation by a simulated flick" + (f"\n{note}" if note else ""), fontsize=7)
     return fig
 
 

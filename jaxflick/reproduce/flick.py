@@ -5,10 +5,11 @@ rod leaves the model's validity). Full mode:
 - onset: k_H = 0.35, 0.45, 0.55, 0.7 for 15 ms each (~17 revolutions) from a 2.9 deg hook
   tilt, the growth rate of the hook-deflection amplitude of each and the onset k_H where it
   changes sign (compared with the linearized k_H*);
-- flicks: k_H = FLICK_KS from a 17 deg hook tilt for 15 ms at the quick resolution (cost),
+- flicks: k_H = 0.25 (15 ms) and 0.3 (20 ms) from a 17 deg hook tilt at the quick resolution,
   with the first time the flagellum deflection reaches 60 deg and the body's
   reorientation then;
-- the reorientation against body size (k_H = 0.25, body lengths BODY_LENGTHS);
+- the reorientation against body size (k_H = 0.25, body lengths 2.4, 3.2 (Table I), 4.0 um;
+  15, 15, 20 ms);
 - winding: k_H = 0.25 stiffening toward the wound hook's k_H = 1.1 (EI_w at 2000 pN nm).
 Writes the flick deflection figure, the onset figure, the trajectory, the reorientation
 figure and a movie of the k_H = 0.25 flick. Quick mode: a 0.3 ms stiff-hook (k_H = 1)
@@ -23,12 +24,16 @@ import numpy as np
 
 STIFF = 1.0
 ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplitude
-FLICK_KS = (0.25, 0.3)  # from a large tilt, until the flick
+FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
 FLICK_TILT = 0.3  # rad (17 deg)
-FLICK_DURATION = 15e-3
+FLICK_DURATION = 15e-3  # the winding and body-size runs
 FLICK_RESOLUTION = "quick"  # (20, 12, 100): ~5 min per 15 ms run on one core
-BODY_LENGTHS = (2.4e-6, 3.2e-6, 4.0e-6)  # reorientation against body size, k_H = 0.25
+BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
+
+
+def _finite(x):
+    return float(x) if np.isfinite(x) else None  # NaN -> null in summary.json
 
 
 def _summary(r, dur):
@@ -40,10 +45,10 @@ def _summary(r, dur):
         max_hook_deflection_deg=float(np.max(r["hook_angle"])),
         final_reorientation_deg=float(r["reorientation"][-1]),
         flick=bool(np.isfinite(r["flick_time"])),
-        flick_time_ms=1e3 * r["flick_time"],
-        flick_reorientation_deg=r["flick_reorientation"],
+        flick_time_ms=_finite(1e3 * r["flick_time"]),
+        flick_reorientation_deg=_finite(r["flick_reorientation"]),
         max_motor_rate_hz=float(np.max(np.abs(r["motor_rate"]))),
-        stopped_invalid_ms=1e3 * r["stop_time"],
+        stopped_invalid_ms=_finite(1e3 * r["stop_time"]),
         steps=r["num_steps"],
         wall_time_s=r["wall_time"],
     )
@@ -95,16 +100,16 @@ def run(out: Path, quick: bool) -> dict:
             ),
         )
         shown, flicks = [], {}
-        for k_h in FLICK_KS:
+        for k_h, dur in FLICK_RUNS:
             r = run_flick(
                 k_h,
-                duration=FLICK_DURATION,
-                n_save=151,
+                duration=dur,
+                n_save=1 + round(dur / 1e-4),
                 resolution=FLICK_RESOLUTION,
                 tilt=FLICK_TILT,
             )
             flicks[k_h] = r
-            summary[f"flick_k_h_{k_h:g}"] = _summary(r, FLICK_DURATION)
+            summary[f"flick_k_h_{k_h:g}"] = _summary(r, dur)
             shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["flagellum_angle"]))
         wound = run_flick(
             0.25,
@@ -124,35 +129,50 @@ def run(out: Path, quick: bool) -> dict:
                 label=(f"$k_H$ = 0.25 -> {WOUND_K_H:g} (winding, tau = 2 ms)"),
             )
         )
-        reo = []
-        for length in BODY_LENGTHS:
-            body = CellBody(length=length)
+        reo, flicked = [], []
+        for length, dur in BODY_RUNS:
+            table_i = np.isclose(length, float(CellBody().length)) and dur == 15e-3
             r = (
                 flicks[0.25]
-                if np.isclose(length, float(CellBody().length))
+                if table_i
                 else run_flick(
                     0.25,
-                    duration=FLICK_DURATION,
-                    n_save=151,
+                    duration=dur,
+                    n_save=1 + round(dur / 1e-4),
                     resolution=FLICK_RESOLUTION,
                     tilt=FLICK_TILT,
-                    body=body,
+                    body=CellBody(length=length),
                 )
             )
-            s = _summary(r, FLICK_DURATION)
+            s = _summary(r, dur)
             summary[f"body_{1e6 * length:.1f}um_k_h_0.25"] = s
             reo.append(s["flick_reorientation_deg"] if s["flick"] else s["final_reorientation_deg"])
+            flicked.append(s["flick"])
+        best = max(flicks.values(), key=lambda r: float(np.max(r["flagellum_angle"])))
+        result["flick_flagellum_deflection_deg"] = dict(
+            ours=float(np.max(best["flagellum_angle"])),
+            paper=90.0,
+            note=(
+                "largest flagellum deflection of the flick runs (k_H = "
+                + ", ".join(f"{k:g}" for k in flicks)
+                + ", Table I body) vs the ~90 deg seen in flicks (paper §I, Son et al.); "
+                "our runs end 3-5 ms after the 60 deg flick threshold, still turning"
+            ),
+        )
+        lengths = [length for length, _ in BODY_RUNS]
         fig = fig_flick_reorientation(
-            BODY_LENGTHS,
+            lengths,
             reo,
-            note="k_H = 0.25 from a 17 deg tilt; reorientation when the flagellum reaches 60 "
-            "deg (or at the end of the valid run where it does not)",
+            flicked=flicked,
+            note="k_H = 0.25, 17 deg initial hook tilt; body turn when the flagellum is at 60 deg",
         )
         fig.savefig(out / "fig_flick_reorientation.png", dpi=150)
         result["reorientation_vs_body_length"] = dict(
-            body_length_um=[1e6 * x for x in BODY_LENGTHS], reorientation_deg=reo
+            body_length_um=[1e6 * x for x in lengths],
+            reorientation_deg=reo,
+            at_flick=flicked,
         )
-        movie_run, movie_title = flicks[FLICK_KS[1]], f"k_H = {FLICK_KS[1]:g}"
+        movie_run, movie_title = flicks[0.25], "k_H = 0.25"
     note = f"resolution (hook, flagellum, body) = {movie_run['resolution']}"
     if quick:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
