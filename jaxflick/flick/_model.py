@@ -189,8 +189,8 @@ def flick_swimmer(
     in [0.5, 10]; 1.65 matches slender-body drag, tests/test_flick.py),
     `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
     in [0, L_H]), `contact_stiffness` (N/m, in [0, 100]: steric repulsion of the rod from
-    itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN, ten
-    times the motor torque over the hook radius, push a node only 1 nm into contact).
+    itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN (the
+    motor torque over the hook radius) push a node only 1 nm into contact).
     **Returns:** `FlickSwimmer`.
     """
     body = CellBody() if body is None else body
