@@ -26,7 +26,7 @@ STIFF = 1.0
 ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplitude
 FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
 FLICK_TILT = 0.3  # rad (17 deg)
-FLICK_DURATION = 15e-3  # the winding and body-size runs
+WIND_DURATION = 15e-3
 FLICK_RESOLUTION = "quick"  # (20, 12, 100): ~5 min per 15 ms run on one core
 BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
@@ -99,28 +99,24 @@ def run(out: Path, quick: bool) -> dict:
                 + ", sign change interpolated) vs the paper's linearized k_H* (ours 0.550)"
             ),
         )
-        shown, flicks = [], {}
-        for k_h, dur in FLICK_RUNS:
-            r = run_flick(
+
+        def tilted(k_h, dur, **kw):  # a flick run: 17 deg tilt, saved every 0.1 ms
+            return run_flick(
                 k_h,
                 duration=dur,
                 n_save=1 + round(dur / 1e-4),
                 resolution=FLICK_RESOLUTION,
                 tilt=FLICK_TILT,
+                **kw,
             )
-            flicks[k_h] = r
+
+        shown, flicks = [], {}
+        for k_h, dur in FLICK_RUNS:
+            r = flicks[k_h] = tilted(k_h, dur)
             summary[f"flick_k_h_{k_h:g}"] = _summary(r, dur)
             shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["flagellum_angle"]))
-        wound = run_flick(
-            0.25,
-            duration=FLICK_DURATION,
-            n_save=151,
-            resolution=FLICK_RESOLUTION,
-            tilt=FLICK_TILT,
-            wound_k_h=WOUND_K_H,
-            tau=2e-3,
-        )
-        summary["winding_0.25_to_1.1_tau_2ms"] = _summary(wound, FLICK_DURATION)
+        wound = tilted(0.25, WIND_DURATION, wound_k_h=WOUND_K_H, tau=2e-3)
+        summary["winding_0.25_to_1.1_tau_2ms"] = _summary(wound, WIND_DURATION)
         shown.append(
             dict(
                 k_h=0.2501,
@@ -132,18 +128,7 @@ def run(out: Path, quick: bool) -> dict:
         reo, flicked = [], []
         for length, dur in BODY_RUNS:
             table_i = np.isclose(length, float(CellBody().length)) and dur == 15e-3
-            r = (
-                flicks[0.25]
-                if table_i
-                else run_flick(
-                    0.25,
-                    duration=dur,
-                    n_save=1 + round(dur / 1e-4),
-                    resolution=FLICK_RESOLUTION,
-                    tilt=FLICK_TILT,
-                    body=CellBody(length=length),
-                )
-            )
+            r = flicks[0.25] if table_i else tilted(0.25, dur, body=CellBody(length=length))
             s = _summary(r, dur)
             summary[f"body_{1e6 * length:.1f}um_k_h_0.25"] = s
             reo.append(s["flick_reorientation_deg"] if s["flick"] else s["final_reorientation_deg"])
