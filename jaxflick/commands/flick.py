@@ -69,15 +69,12 @@ def register(subparsers):
     p.set_defaults(func=_main)
 
 
-def _finite_or_none(x):
-    return float(x) if x == x else None  # NaN -> null in the JSON
-
-
 def _main(args: argparse.Namespace) -> int:
     import numpy as np
 
     from ..flick import run_flick
     from ..params import CellBody
+    from ..reproduce._report import finite_or_none
 
     if args.frames < 3:
         raise ValueError(f"--frames = {args.frames} invalid; must be >= 3")
@@ -135,8 +132,8 @@ def _main(args: argparse.Namespace) -> int:
                     "hook_deflection_deg": r["hook_angle"].tolist(),
                     "reorientation_deg": ro.tolist(),
                     "motor_rate_hz": r["motor_rate"].tolist(),
-                    "flick_time_s": _finite_or_none(r["flick_time"]),
-                    "stop_time_s": _finite_or_none(r["stop_time"]),
+                    "flick_time_s": finite_or_none(r["flick_time"]),
+                    "stop_time_s": finite_or_none(r["stop_time"]),
                     "body_centre_m": r["centre"].tolist(),
                 },
                 indent=1,

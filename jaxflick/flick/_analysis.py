@@ -75,6 +75,11 @@ def trajectory(model: FlickSwimmer, sol: FlickSolution):
 def reorientation(model: FlickSwimmer, sol: FlickSolution):
     """Angle (T,) in degrees between the body axis at ts[0] and at each saved time."""
     _, axis, _ = trajectory(model, sol)
+    return axis_turn(axis)
+
+
+def axis_turn(axis):
+    """Angle (T,) in degrees between the body axis (T, 3) at the first and at each time."""
     return _angle(axis, axis[:1])
 
 

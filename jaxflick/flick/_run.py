@@ -141,10 +141,12 @@ def run_flick(
     )
     arr = cached_arrays("flick_run", key, compute, enabled=cache)
     ts = ts[: arr["ys"].shape[0]]
-    sol = FlickSolution(ts, arr["ys"], int(arr["num_steps"]), 0, float(arr["wall_time"]))
+    sol = FlickSolution(
+        ts, arr["ys"], int(arr["num_steps"]), 0, float(arr["wall_time"]), float(arr["stop_time"])
+    )
     hook_angle, flag_angle = A.deflection(model, sol)
     centre, axis, rod_x = A.trajectory(model, sol)
-    reo = A.reorientation(model, sol)
+    reo = A.axis_turn(axis)  # = A.reorientation, from the trajectory already computed
     flick_time, flick_reo = A.flick_event(ts, flag_angle, reo)
     return dict(
         model=model,
@@ -158,7 +160,7 @@ def run_flick(
         rod_x=rod_x,
         k_h_t=np.asarray([float(model.k_h(t)) for t in ts]),
         motor_rate=A.motor_rate(model, sol) / (2 * np.pi),
-        stop_time=float(arr["stop_time"]),
+        stop_time=sol.stop_time,
         flick_time=flick_time,
         flick_reorientation=flick_reo,
         num_steps=int(arr["num_steps"]),

@@ -11,6 +11,11 @@ import math
 from pathlib import Path
 
 
+def finite_or_none(x):
+    """float(x), or None where x is NaN or infinite (null in JSON; `json` would write NaN)."""
+    return float(x) if math.isfinite(x) else None
+
+
 def _comparisons(tree, path=()):
     if isinstance(tree, dict):
         if "ours" in tree and "paper" in tree:

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._report import finite_or_none
+
 STIFF = 1.0
 ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplitude
 FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
@@ -30,10 +32,6 @@ WIND_DURATION = 15e-3
 FLICK_RESOLUTION = "quick"  # (20, 12, 100): ~5 min per 15 ms run on one core
 BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
-
-
-def _finite(x):
-    return float(x) if np.isfinite(x) else None  # NaN -> null in summary.json
 
 
 def _summary(r, dur):
@@ -45,10 +43,10 @@ def _summary(r, dur):
         max_hook_deflection_deg=float(np.max(r["hook_angle"])),
         final_reorientation_deg=float(r["reorientation"][-1]),
         flick=bool(np.isfinite(r["flick_time"])),
-        flick_time_ms=_finite(1e3 * r["flick_time"]),
-        flick_reorientation_deg=_finite(r["flick_reorientation"]),
+        flick_time_ms=finite_or_none(1e3 * r["flick_time"]),
+        flick_reorientation_deg=finite_or_none(r["flick_reorientation"]),
         max_motor_rate_hz=float(np.max(np.abs(r["motor_rate"]))),
-        stopped_invalid_ms=_finite(1e3 * r["stop_time"]),
+        stopped_invalid_ms=finite_or_none(1e3 * r["stop_time"]),
         steps=r["num_steps"],
         wall_time_s=r["wall_time"],
     )
