@@ -1,7 +1,9 @@
 """jaxflick: differentiable models of the hook/flagellum instability that triggers flicks.
 
-Importing jaxflick switches JAX to float64 (the one global setting the package makes): the
-Kirchhoff integrations, Stokeslet solves and Floquet multipliers need double precision.
+Importing jaxflick switches JAX to float64 (the Kirchhoff integrations, Stokeslet solves and
+Floquet multipliers need double precision) and points JAX's persistent compilation cache at
+the package cache folder unless one is configured already (`JAXFLICK_COMPILATION_CACHE=off`
+disables it; see `jaxflick._cache`).
 
 Modules (one capability each): `hook` (Kirchhoff rod, Eqs 1-5, A1), `mesh` and `stokes`
 (regularized Stokeslets, resistance matrices, free swimmer), `rft` (1D model of Son et al.),
@@ -15,6 +17,11 @@ import importlib
 import jax
 
 jax.config.update("jax_enable_x64", True)
+
+from ._cache import enable_compilation_cache as _enable_compilation_cache  # noqa: E402
+
+# Compiled code is reused across processes (JAX's persistent cache, see `jaxflick._cache`).
+_enable_compilation_cache()
 
 from .params import CellBody as CellBody  # noqa: E402
 from .params import Flagellum as Flagellum  # noqa: E402

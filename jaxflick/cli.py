@@ -15,6 +15,7 @@ _COMMANDS = (
     "jaxflick.commands.stability",
     "jaxflick.commands.flex",
     "jaxflick.commands.flick",
+    "jaxflick.commands.cache",
 )
 
 
@@ -44,6 +45,9 @@ def main(argv=None) -> int:
     except ValueError as err:
         print(f"jaxflick {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # a file that cannot be written or read: say which, keep the rest
+        print(f"jaxflick {args.command}: error: {err.strerror or err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -2,8 +2,9 @@
 
 Each stage is a module in this package exposing `run(out: Path, quick: bool) -> dict`; it
 writes its figures into `out` and returns JSON-serialisable summary entries. A finished stage
-leaves `out/.stages/<name>.json`; a later call with the same `quick` flag and package version
-re-uses it instead of recomputing (delete the file, or pass `force=True`, to redo it).
+leaves `out/.stages/<name>.json`; a later call with the same `quick` flag and the same package
+code (`_cache.code_hash`) re-uses it instead of recomputing (delete the file, or pass
+`force=True`, to redo it); a stage written by other code is recomputed.
 `summary.json` collects every stage's entries; `report.md` tabulates every paper comparison.
 """
 
@@ -27,6 +28,9 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("runs", "jaxflick.reproduce.runs"),
     ("flick", "jaxflick.reproduce.flick"),
 )
+# Stages that a full run does only when named (`stages=[...]`, `--stages`): the coupled
+# swimmer's flick runs take about an hour on 2 cores. Quick runs do every stage.
+OPT_IN_FULL = ("flick",)
 
 
 def _stage_file(out: Path, name: str) -> Path:
@@ -34,7 +38,7 @@ def _stage_file(out: Path, name: str) -> Path:
 
 
 def _finished(marker: Path, quick: bool, version: str):
-    """The saved result of a stage finished earlier with the same mode and version, or None."""
+    """The saved result of a stage finished earlier with the same mode and code, or None."""
     if not marker.exists():
         return None
     try:
@@ -46,52 +50,87 @@ def _finished(marker: Path, quick: bool, version: str):
     return None
 
 
-def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> dict:
-    """Run the pipeline into folder `out`; returns the summary dict also written to summary.json.
+def _check_writable(out: Path) -> None:
+    """`OSError` naming `out` unless files can be created in it."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise OSError(err.errno, f"--out folder {out} is not writable: {err.strerror}") from err
 
-    **Arguments:** `out` (folder, created), `quick` (small sizes, for tests), `force` (ignore
-    finished stages), `stages` (names to run; default all, in order).
+
+def reproduce(out, *, quick: bool = False, force: bool = False, stages=None) -> dict:
+    """Run the pipeline into folder `out`; returns the summary also written to summary.json.
+
+    **Arguments:**
+
+    - `out`: folder (created).
+    - `quick`: the same models at coarse resolutions (minutes; the resolutions are in the
+      summary).
+    - `force`: ignore finished stages.
+    - `stages`: names to run, in pipeline order (default: all in quick mode; all but
+      `OPT_IN_FULL` in full mode).
+
+    **Returns:** the summary dict. It holds results only, so the same inputs and code give
+    the same file; stage wall times go to `timings.json`.
+
+    **Raises:** `ValueError` for an unknown stage; `OSError` naming the file when `out` or a
+    file in it cannot be written (finished stages and earlier files are kept).
     """
     from .. import __version__
+    from .._cache import code_hash
+    from .._io import write_text
 
+    version = code_hash()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     names = [n for n, _ in STAGES]
     if stages is not None:
         unknown = sorted(set(stages) - set(names))
         if unknown:
             raise ValueError(f"stages = {unknown} unknown; valid stages are {names}")
-    chosen = [(n, m) for n, m in STAGES if stages is None or n in stages]
-    summary = {"jaxflick_version": __version__, "quick": quick, "stages": {}}
+    _check_writable(out)
+    if stages is None:
+        stages = names if quick else [n for n in names if n not in OPT_IN_FULL]
+    chosen = [(n, m) for n, m in STAGES if n in stages]
+    summary = {"jaxflick_version": __version__, "code_hash": version, "quick": quick, "stages": {}}
     summary_path = out / "summary.json"
+    timings_path = out / "timings.json"
+    try:
+        timings = json.loads(timings_path.read_text())
+    except (OSError, json.JSONDecodeError):
+        timings = {}
     chosen_names = {n for n, _ in chosen}
     for name, module in tqdm(chosen, desc="reproduce", unit="stage"):
         marker = _stage_file(out, name)
-        result = None if force else _finished(marker, quick, __version__)
+        result = None if force else _finished(marker, quick, version)
         if result is not None:
             tqdm.write(f"[{name}] finished earlier, re-used ({marker})")
         if result is None:
             t0 = time.perf_counter()
-            result = importlib.import_module(module).run(out, quick)
-            result = dict(result, wall_time_s=round(time.perf_counter() - t0, 2))
+            result = dict(importlib.import_module(module).run(out, quick))
+            stage_times = dict(result.pop("timings", {}))
+            stage_times["wall_time_s"] = round(time.perf_counter() - t0, 2)
+            timings[name] = dict(stage_times, quick=quick)
             marker.parent.mkdir(exist_ok=True)
-            marker.write_text(
-                json.dumps({"quick": quick, "version": __version__, "result": result}, indent=1)
+            write_text(
+                marker, json.dumps({"quick": quick, "version": version, "result": result}, indent=1)
             )
-            tqdm.write(f"[{name}] done in {result['wall_time_s']} s")
+            write_text(timings_path, json.dumps(timings, indent=2))
+            tqdm.write(f"[{name}] done in {stage_times['wall_time_s']} s")
         summary["stages"][name] = result
-        summary_path.write_text(json.dumps(summary, indent=2))
     # stages not chosen this time but finished earlier in `out` stay in the summary
     merged = {}
     for n in names:
         r = (
             summary["stages"][n]
             if n in chosen_names
-            else _finished(_stage_file(out, n), quick, __version__)
+            else _finished(_stage_file(out, n), quick, version)
         )
         if r is not None:
             merged[n] = r
     summary["stages"] = merged
-    summary_path.write_text(json.dumps(summary, indent=2))
-    write_report(summary, out / "report.md")
+    write_text(summary_path, json.dumps(summary, indent=2))
+    write_report(summary, out / "report.md", timings=timings)
     return summary

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from .._io import write_text
+
 
 def finite_or_none(x):
     """float(x), or None where x is NaN or infinite (null in JSON; `json` would write NaN)."""
@@ -47,8 +49,9 @@ def _difference(ours, paper) -> str:
     return ""
 
 
-def write_report(summary: dict, path: Path) -> str:
-    """Write report.md for `summary` to `path`; returns the text."""
+def write_report(summary: dict, path: Path, *, timings: dict | None = None) -> str:
+    """Write report.md for `summary` (and the stage wall times `timings`, if given) to `path`;
+    returns the text."""
     lines = [
         "# jaxflick reproduction report",
         "",
@@ -75,6 +78,9 @@ def write_report(summary: dict, path: Path) -> str:
                 f"{_fmt(entry['paper'])} | {_difference(entry['ours'], entry['paper'])} | "
                 f"{note.replace('|', '/')} |"
             )
+    if timings:
+        lines += ["", "Stage wall times (s, this machine):", ""]
+        lines += [f"- {n}: {t.get('wall_time_s')}" for n, t in timings.items()]
     text = "\n".join(lines) + "\n"
-    Path(path).write_text(text)
+    write_text(path, text)
     return text

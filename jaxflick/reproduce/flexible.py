@@ -25,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-PAPER_KH_STAR = 0.552
+from .._io import save_figure
+from ._paper import KH_STAR
+
 PAPER_MAX_ARCLENGTH = 2e-3
 THETA_REF_DEG = 55.0  # window end: rigid precession amplitude reaches this (see docstring)
 FIT_REVS = 20  # revolutions over which the precession rate is fitted
@@ -190,7 +192,7 @@ def run(out: Path, quick: bool) -> dict:
     if any(c["truncated"] for c in cases):
         note += "; windows capped (quick)" if quick else "; some windows capped"
     fig = fig4(ks, disp, k_star=k_star, note=note[:220], arclength=arc)
-    fig.savefig(out / "fig4_flexible_flagellum.png", dpi=150)
+    save_figure(fig, out / "fig4_flexible_flagellum.png", dpi=150)
     movies = []
     for c in cases:
         if c is cases[0] or not quick:
@@ -231,7 +233,7 @@ def run(out: Path, quick: bool) -> dict:
         },
         "k_star_line": {
             "ours": k_star,
-            "paper": PAPER_KH_STAR,
+            "paper": KH_STAR,
             "note": "from the stability stage (nan if it has not run)",
         },
         "movies": movies,

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import save_figure
+from ._paper import KH_STAR
 from ._report import finite_or_none
 
 STIFF = 1.0
@@ -48,7 +50,6 @@ def _summary(r, dur):
         max_motor_rate_hz=float(np.max(np.abs(r["motor_rate"]))),
         stopped_invalid_ms=finite_or_none(1e3 * r["stop_time"]),
         steps=r["num_steps"],
-        wall_time_s=r["wall_time"],
     )
 
 
@@ -86,15 +87,15 @@ def run(out: Path, quick: bool) -> dict:
             f"{r['resolution']}",
             ylabel="hook deflection (deg)",
         )
-        fig.savefig(out / "fig_flick_onset.png", dpi=150)
+        save_figure(fig, out / "fig_flick_onset.png", dpi=150)
         result["onset_k_h"] = dict(
             ours=k_on,
-            paper=0.552,
+            paper=KH_STAR,
             note=(
                 "onset of growth of the hook deflection amplitude in the coupled model "
                 "(flexible hook and flagellum, body interaction; 15 ms runs at k_H = "
                 + ", ".join(f"{k:g}" for k in rates)
-                + ", sign change interpolated) vs the paper's linearized k_H* (ours 0.550)"
+                + ", sign change interpolated) vs the paper's linearized k_H*"
             ),
         )
 
@@ -149,7 +150,7 @@ def run(out: Path, quick: bool) -> dict:
             flicked=flicked,
             note="k_H = 0.25, 17 deg initial hook tilt; body turn when the flagellum is at 60 deg",
         )
-        fig.savefig(out / "fig_flick_reorientation.png", dpi=150)
+        save_figure(fig, out / "fig_flick_reorientation.png", dpi=150)
         result["reorientation_vs_body_length"] = dict(
             body_length_um=[1e6 * x for x in lengths],
             reorientation_deg=reo,
@@ -162,14 +163,14 @@ def run(out: Path, quick: bool) -> dict:
     else:
         note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt"
     fig = fig_flick_deflection(shown, onset=result.get("onset_k_h", {}).get("ours"), note=note)
-    fig.savefig(out / "fig_flick_deflection.png", dpi=150)
+    save_figure(fig, out / "fig_flick_deflection.png", dpi=150)
     fig = fig_flick_trajectory(
         movie_run["centre"],
         movie_run["axis"],
         movie_run["ts"],
         title=f"{movie_title}: body-centre trajectory",
     )
-    fig.savefig(out / "fig_flick_trajectory.png", dpi=150)
+    save_figure(fig, out / "fig_flick_trajectory.png", dpi=150)
     movie = out / "movie_flick.gif"
     write_run_movie(movie, movie_run, title=movie_title)
     figures = ["fig_flick_deflection.png", "fig_flick_trajectory.png"]
@@ -182,7 +183,7 @@ def run(out: Path, quick: bool) -> dict:
         movies=[movie.name],
         note=(
             "beyond the paper; runs end where the rod leaves the model's validity "
-            "(flick.hook_contact); see the issue 8 note for the soft-hook behaviour"
+            "(flick.hook_contact)"
         ),
     )
     return result

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .._io import save_figure
+
 TYPICAL_SPEED = 70e-6
 
 
@@ -76,7 +78,7 @@ def run(out: Path, quick: bool) -> dict:
         ),
     }
     fig = fig1_mean(points, ei=EI_UNWOUND, ei_dashed=EI_EULER_SON, speed=TYPICAL_SPEED)
-    fig.savefig(out / "fig1_mean.png", dpi=120)
+    save_figure(fig, out / "fig1_mean.png", dpi=120)
     rel = (
         np.diag(stokes.shift_resistance(rc, np.zeros(3), [-body.a - 100e-9, 0, 0]))
         / np.diag(stokes.spheroid_resistance(body, fluid, "center"))

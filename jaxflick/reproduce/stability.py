@@ -19,7 +19,8 @@ import equinox as eqx
 import jax
 import numpy as np
 
-PAPER_KH_STAR = 0.552
+from .._io import save_figure
+from ._paper import KH_STAR
 
 # Static Stokeslet resolution of the full-mode sensitivities
 # (`stability.kh_sensitivities_stokeslet`); {} = the `stokes` defaults, the same matrices as
@@ -156,14 +157,14 @@ def run(out: pathlib.Path, quick: bool) -> dict:
 
     out = pathlib.Path(out)
     d = compute(quick)
-    fig3(d).savefig(out / "fig3.png", dpi=130)
+    save_figure(fig3(d), out / "fig3.png", dpi=130)
     crit, flo = d["crit"], d["floquet"]
     return sensitivities(quick) | {
         "resistance_source": d["source"],
         "hook_model": "linear, our coefficients (hook.linear_response, anchored fit, m_max 0.5)",
         "kh_star": {
             "ours": d["k_star"],
-            "paper": PAPER_KH_STAR,
+            "paper": KH_STAR,
             "note": "root of max|Floquet multiplier| - 1 by Newton with implicit derivative; "
             f"{int(crit.newton_steps)} Newton steps"
             + (" (quick mode: closed-form/RFT matrices, not the paper's)" if quick else ""),
