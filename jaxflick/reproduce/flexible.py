@@ -12,10 +12,9 @@ flagged when capped); for orbits (k_H > k_H*, no precession) the matching time i
 period of the slowest precessing case. The window ends at the end of the rigid transient or,
 where the (consistent-sense) rigid precession grows without bound, when its amplitude theta
 first reaches `THETA_REF_DEG` = 55 deg (the linearized hook of the rigid model holds only
-below ~55 deg, REFERENCES.md, so base motions beyond it are artefacts of the linearization),
-whichever comes first. Fig 4: |r - r0| at s = L at the window end.
-If `jaxflick.swim` cannot be used, the ANALYTIC precessing base motion
-`rod.PrecessingRotation` is used instead and the figure and summary say so.
+below ~55 deg, docs/references.md, so base motions beyond it are artefacts of the linearization),
+whichever comes first. Fig 4: |r - r0| at s = L at the window end. The k_H* line is the
+stage swimmer's `stability.critical_kh`.
 """
 
 from __future__ import annotations
@@ -78,68 +77,40 @@ def compute(quick: bool) -> dict:
     rod = R.helix_rod(flag, n_seg)
     eps = 3 * float(flag.filament_radius)
     cp = R.CentrelineCoupling(viscosity=fluid.viscosity, eps=eps)
-    source = "rigid swimmer (jaxflick.swim.simulate, LinearHook)"
-    windows = {}
-    try:
-        from .stability import build_swimmer
+    from .. import stability
+    from .stability import build_swimmer
 
-        sw, sw_src = build_swimmer(quick)
-        for k in ks:
-            windows[k] = swimmer_window(sw, k, n_transient)
-        source += f"; resistance: {sw_src}"
-    except Exception as err:  # noqa: BLE001 - reported, never silent
-        windows = {}
-        source = (
-            f"ANALYTIC precession (rod.PrecessingRotation, cone 30 deg, period 10 "
-            f"revolutions) because jaxflick.swim failed: {type(err).__name__}: {err}"
-        )
+    sw, sw_src = build_swimmer(quick)
+    source = f"rigid swimmer (jaxflick.swim.simulate, LinearHook); resistance: {sw_src}"
+    k_star = float(stability.critical_kh(sw).k_h)
+    windows = {k: swimmer_window(sw, k, n_transient) for k in ks}
     results = []
     for k in ks:
-        if windows:
-            t, xb, qb, half, t_rev, theta = windows[k]
-            precessing = half > 1.5 * t_rev
-            results.append(
-                dict(
-                    k=k,
-                    t=t,
-                    xb=xb,
-                    qb=qb,
-                    half=half,
-                    t_rev=t_rev,
-                    precessing=precessing,
-                    theta_max=float(theta[-64 * 4 :].max()),
-                    theta_ref_reached=bool(theta[-1] >= THETA_REF_DEG),
-                )
+        t, xb, qb, half, t_rev, theta = windows[k]
+        results.append(
+            dict(
+                k=k,
+                t=t,
+                xb=xb,
+                qb=qb,
+                half=half,
+                t_rev=t_rev,
+                precessing=half > 1.5 * t_rev,
+                theta_max=float(theta[-64 * 4 :].max()),
+                theta_ref_reached=bool(theta[-1] >= THETA_REF_DEG),
             )
-        else:
-            t_rev = 1e-2
-            results.append(
-                dict(
-                    k=k,
-                    half=5 * t_rev,
-                    t_rev=t_rev,
-                    precessing=True,
-                    theta_max=30.0,
-                    theta_ref_reached=False,
-                )
-            )
+        )
     halves = [r["half"] for r in results if r["precessing"]]
     match = max(halves) if halves else 2 * results[0]["t_rev"]
     out = []
     for r in results:
         dur = min(r["half"] if r["precessing"] else match, max_revs * r["t_rev"])
-        if windows:
-            t = r["t"]
-            # the window (plus a 2-revolution margin) must lie inside the rigid trajectory
-            dur = min(dur, t[-1] - t[0] - 2 * r["t_rev"])
-            i0 = int(np.searchsorted(t, t[-1] - dur - 2 * r["t_rev"]))
-            i0 = max(0, min(i0, len(t) - 8))
-            base = R.BaseMotion(t[i0:] - t[i0], r["xb"][i0:], r["qb"][i0:])
-        else:
-            w = 2 * math.pi / r["t_rev"]
-            base = R.PrecessingRotation(
-                omega=w, cone_angle=math.radians(30), precession_rate=w / 10
-            )
+        t = r["t"]
+        # the window (plus a 2-revolution margin) must lie inside the rigid trajectory
+        dur = min(dur, t[-1] - t[0] - 2 * r["t_rev"])
+        i0 = int(np.searchsorted(t, t[-1] - dur - 2 * r["t_rev"]))
+        i0 = max(0, min(i0, len(t) - 8))
+        base = R.BaseMotion(t[i0:] - t[i0], r["xb"][i0:], r["qb"][i0:])
         n_save = 16 if quick else 121
         ts = jnp.linspace(0.0, dur, n_save)
         sol = R.simulate(rod, cp, base, ts)
@@ -167,7 +138,7 @@ def compute(quick: bool) -> dict:
                 steps=int(sol.num_steps),
             )
         )
-    return dict(rod=rod, cases=out, source=source, n_seg=n_seg, eps=eps)
+    return dict(rod=rod, cases=out, source=source, n_seg=n_seg, eps=eps, k_star=k_star)
 
 
 def run(out: Path, quick: bool) -> dict:
@@ -179,15 +150,7 @@ def run(out: Path, quick: bool) -> dict:
     ks = [c["k"] for c in cases]
     disp = [c["displacement"] for c in cases]
     arc = [c["arclength"] for c in cases]
-    k_star = float("nan")
-    try:
-        summ = out / ".stages" / "stability.json"
-        if summ.exists():
-            import json
-
-            k_star = float(json.loads(summ.read_text())["result"]["kh_star"]["ours"])
-    except Exception:  # noqa: BLE001 - the line is only drawn when known
-        k_star = float("nan")
+    k_star = res["k_star"]
     note = f"base motion: {res['source']}; N = {res['n_seg']} segments, coupling (b) eps = 3a"
     if any(c["truncated"] for c in cases):
         note += "; windows capped (quick)" if quick else "; some windows capped"

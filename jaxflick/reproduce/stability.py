@@ -1,11 +1,11 @@
 """Reproduce stage "stability": k_H*, Floquet multipliers, orbit centre and Fig 3 (b, c, d).
 
-Full mode: regularized-Stokeslet resistance matrices (`stokes.body_resistance` with the
-flagellum at the pole, gap 0, and `stokes.flagellum_resistance`, default resolutions, cached on
-disk) and our own linear hook response (`hook.linear_response`). Quick mode (tests): the
-closed-form spheroid body and the resistive-force-theory flagellum
-(`swim.rft_flagellum_resistance`),
-shorter runs and a coarser sweep -- its numbers are labelled as such in the summary.
+Both modes: regularized-Stokeslet resistance matrices (`stokes.body_resistance` with the
+flagellum at the pole, gap 0, and `stokes.flagellum_resistance`, cached on disk) and our own
+linear hook response (`hook.linear_response`). Full mode uses the `stokes` default
+resolutions; quick mode the same model on the coarser `QUICK_RESOLUTION` (about 8x cheaper
+solves; its k_H* is compared with the default's by a validation test), shorter runs and a
+coarser sweep. The resolution is written into the summary.
 Full mode also reports d ln k_H*/d ln p for the six geometric parameters, through the
 Stokeslet assembly (`stability.kh_sensitivities_stokeslet`, default resolution: the same
 matrices as k_H*) and through closed-form + RFT (`stability.kh_sensitivities`), ~3 min.
@@ -64,18 +64,33 @@ def sensitivities(quick: bool) -> dict:
     }
 
 
+# Quick mode: the same model on coarser meshes (body points; flagellum points per ring, the
+# ring spacing following them, at most 1.3 filament radii apart).
+QUICK_RESOLUTION = {
+    "body_kwargs": {"n": 200},
+    "flagellum_kwargs": {"n_per_ring": 5, "max_spacing_ratio": 1.3},
+}
+
+
 def build_swimmer(quick: bool, hook_model=None):
-    """The Table I mean-geometry swimmer used by the stage (see module docstring)."""
+    """The Table I mean-geometry swimmer of the stage and a description of its resolution.
+
+    **Returns:** `(swimmer, source)`, `source` a string naming the model and resolution.
+    """
     from .. import params, swim
 
     body, flag, fluid = params.CellBody(), params.Flagellum(), params.Fluid()
-    if quick:
-        return swim.Swimmer.from_params(
-            body, flag, fluid, hook_model, body_method="spheroid", flagellum_method="rft"
-        ), "closed-form spheroid + RFT"
-    return (
-        swim.Swimmer.from_params(body, flag, fluid, hook_model),
-        "regularized Stokeslets (stokes.body_resistance, gap 0; stokes.flagellum_resistance)",
+    resolution = QUICK_RESOLUTION if quick else {}
+    sw = swim.Swimmer.from_params(body, flag, fluid, hook_model, **resolution)
+    detail = (
+        f"body n = {resolution['body_kwargs']['n']}, flagellum "
+        f"{resolution['flagellum_kwargs']['n_per_ring']} points per ring"
+        if quick
+        else "stokes default resolutions"
+    )
+    return sw, (
+        "regularized Stokeslets (stokes.body_resistance, gap 0; stokes.flagellum_resistance; "
+        f"{detail})"
     )
 
 
@@ -161,13 +176,13 @@ def run(out: pathlib.Path, quick: bool) -> dict:
     crit, flo = d["crit"], d["floquet"]
     return sensitivities(quick) | {
         "resistance_source": d["source"],
+        "resolution": QUICK_RESOLUTION if quick else "stokes defaults",
         "hook_model": "linear, our coefficients (hook.linear_response, anchored fit, m_max 0.5)",
         "kh_star": {
             "ours": d["k_star"],
             "paper": KH_STAR,
             "note": "root of max|Floquet multiplier| - 1 by Newton with implicit derivative; "
-            f"{int(crit.newton_steps)} Newton steps"
-            + (" (quick mode: closed-form/RFT matrices, not the paper's)" if quick else ""),
+            f"{int(crit.newton_steps)} Newton steps; {d['source']}",
         },
         "multipliers_at_kh_star": [_c(z) for z in np.asarray(crit.multipliers)],
         "multipliers_below_kh_star": [_c(z) for z in np.asarray(crit.multipliers_below)],

@@ -48,7 +48,6 @@ __all__ = [
 DEFAULT_EPS_RATIO = 0.35
 DEFAULT_N_BODY = 800
 DEFAULT_N_PER_RING = 7
-_CACHE_VERSION = 1
 
 
 def rotate_x(points, phase):
@@ -89,7 +88,7 @@ def flagellum_points(
 
 
 def _key(**kw):
-    out = {"version": _CACHE_VERSION}
+    out = {}
     for k, v in kw.items():
         if hasattr(v, "__dataclass_fields__") or hasattr(v, "tree_flatten"):
             v = {f: np.asarray(getattr(v, f)).tolist() for f in v.__dataclass_fields__}
@@ -154,6 +153,7 @@ def flagellum_resistance(
     eps=None,
     eps_ratio=DEFAULT_EPS_RATIO,
     phase=0.0,
+    max_spacing_ratio=1.0,
     method="dense",
     cache=True,
 ):
@@ -162,12 +162,18 @@ def flagellum_resistance(
     Flagellum frame: spin phase `phase` (0: the helix as in `mesh.helix_centreline`), axis +x.
 
     **Arguments:** as `body_resistance`; `n_rings` (default: ring spacing = point spacing on a
-    ring), `n_per_ring` (default 7: spacing 0.90 r).
+    ring), `n_per_ring` (default 7: spacing 0.90 r), `max_spacing_ratio` (the coarsest point
+    spacing allowed, in filament radii; see `mesh.helix_tube`).
 
     **Returns:** R_f (6, 6) (Eq 7). R_f[0, 3] > 0: spinning about +x pushes fluid toward +x.
     """
     pts, e = flagellum_points(
-        flagellum, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio, phase=phase
+        flagellum,
+        n_rings=n_rings,
+        n_per_ring=n_per_ring,
+        eps_ratio=eps_ratio,
+        phase=phase,
+        max_spacing_ratio=max_spacing_ratio,
     )
     return _cached_resistance(
         "flagellum_resistance",
@@ -185,6 +191,7 @@ def flagellum_resistance(
             eps=eps,
             eps_ratio=eps_ratio,
             phase=phase,
+            max_spacing_ratio=max_spacing_ratio,
         ),
     )
 
