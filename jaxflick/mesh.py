@@ -3,7 +3,7 @@
 Frames and conventions (used by `jaxflick.stokes`, `jaxflick.rft` and the swimming code):
 
 * The flagellum is attached at the origin and its helix axis runs along +x. The centreline is the
-  tapered helix of Higdon (1979) (REFERENCES.md "Shapes"), with s the *axial* coordinate:
+  tapered helix of Higdon (1979) (docs/references.md, "Shapes"), with s the *axial* coordinate:
 
       x = s,  y = R (1 - exp(-kE^2 s^2)) cos(k s),  z = h R (1 - exp(-kE^2 s^2)) sin(k s),
 
@@ -113,7 +113,7 @@ def helix_axial_extent(flagellum):
     **Arguments:** `flagellum` (`jaxflick.Flagellum`; uses pitch, helix_radius, length, taper).
 
     **Returns:** scalar s_max (m), about 3.97e-6 for Table I. Differentiable (jax.grad) in the
-    flagellum parameters through an implicit-function step (REFERENCES.md "Shapes"; Higdon 1979).
+    flagellum parameters through an implicit-function step (docs/references.md, "Shapes").
     """
     _check_flagellum(flagellum)
     return _axial_extent(flagellum)

@@ -4,9 +4,9 @@ Every field is an array leaf (converted with `jnp.asarray`), so sweeping or diff
 parameter never retraces. Constructing a Module with a non-finite or out-of-range value raises
 `ValueError` naming the field, its value and the valid range.
 
-The defaults are the inputs the paper uses (Table I and text of Park, Kim, Lim and others,
-"The dynamic instability in the hook/flagellum system that triggers bacterial flicks"); they are
-inputs, not results.
+The defaults are the inputs the paper uses (Table I and text of Jabbarzadeh & Fu, "The dynamic
+instability in the hook/flagellum system that triggers bacterial flicks"; docs/references.md);
+they are inputs, not results.
 """
 
 from __future__ import annotations
@@ -69,7 +69,8 @@ class CellBody(eqx.Module):
 class Flagellum(eqx.Module):
     """Helical flagellar filament (Table I), SI units.
 
-    `taper` is k_E / k of the Higdon taper (REFERENCES.md); `EI`, `GJ` in N m^2, `EA`, `GA` in N.
+    `taper` is k_E / k of the Higdon taper (docs/references.md, "Shapes"); `EI`, `GJ` in N m^2,
+    `EA`, `GA` in N.
     """
 
     pitch: jnp.ndarray = _f(default=1.49e-6)

@@ -1,7 +1,7 @@
 """The 1D resistive-force model of Son, Guasto & Stocker (2013) for hook loads (Fig 1 open symbols).
 
 Helix of pitch P, helix radius R, filament radius r and contour length L, pitch angle
-psi = atan(2 pi R / P). Along the axis (REFERENCES.md "1D model of Son et al."):
+psi = atan(2 pi R / P). Along the axis (docs/references.md, "1D model of Son et al."):
 
     F = -A U + B omega,  T = B U - D omega           (force/torque of the fluid on the helix)
     A = (xi_par cos^2 psi + xi_perp sin^2 psi) L

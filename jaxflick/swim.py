@@ -1,10 +1,9 @@
 """Rigid flagellum on a flexible hook: instantaneous swimming velocities and orientation dynamics.
 
-Paper §II.C, Eqs 6-8 (Park, Kim, Lim et al., "The dynamic instability in the hook/flagellum
-system that triggers bacterial flicks"). A rigid cell body (6 x 6 resistance R_c about the
-attachment point, body frame) and a rigid helical flagellum (6 x 6 R_f about the same point, in
-its own frame) are joined at the origin by a hook of neglected length. Body axis x, body on the
--x side, flagellum along +x at rest.
+Paper §II.C, Eqs 6-8 (Jabbarzadeh & Fu; docs/references.md). A rigid cell body (6 x 6
+resistance R_c about the attachment point, body frame) and a rigid helical flagellum (6 x 6 R_f
+about the same point, in its own frame) are joined at the origin by a hook of neglected
+length. Body axis x, body on the -x side, flagellum along +x at rest.
 
 State: the flagellum's orientation relative to the body, a unit quaternion q (the rotation Q
 with Q e_x = r, the flagellum axis in the body frame). The paper's polar angles (theta, phi) are
@@ -145,14 +144,14 @@ class LinearHook(AbstractHookModel):
     `"ours"` = `jaxflick.hook.linear_response(k_h, m_max)` (fit of our Kirchhoff solution),
     `"paper"` = `jaxflick.hook.paper_coefficients(k_h)` (Eq A1),
     `"tangent"` = the exact m -> 0 derivative of the F = 0, GJ = EI hook map,
-    alpha_theta = 2 sin(1/(2 k_h)), alpha_phi = 0, beta_phi = 1/(2 k_h) (REFERENCES.md).
+    alpha_theta = 2 sin(1/(2 k_h)), alpha_phi = 0, beta_phi = 1/(2 k_h) (docs/references.md).
 
     Inverting Eqs 4-5 (Eq 6): m = theta/alpha_theta, torque direction n = Rot_x(-phi_M) unit(x x r).
     Derivation of the sense: a torque m z on the body bends the hook end to azimuth phi_M
     measured from y = z x x, i.e. unit(r_perp) = Rot_x(phi_M) (n x x); hence
     n = x x Rot_x(-phi_M) unit(r_perp) = Rot_x(-phi_M) unit(x x r). With M_M < 0, phi_M < 0.
     `reverse_phi=True` rotates by +phi_M instead: inconsistent with the hook solution, offered
-    only to show how much the precession amplitude depends on this sense (REFERENCES.md).
+    only to show how much the precession amplitude depends on this sense (docs/references.md).
     """
 
     coefficients: str = eqx.field(static=True, default="ours")
@@ -198,7 +197,7 @@ class LinearHook(AbstractHookModel):
 class ExactHook(AbstractHookModel):
     """Exact hook map for F = 0, GJ = EI (valid at any deflection), via
     `jaxflick.hook.exact_bending_torque(k_h, r, motor_sign)`: the perpendicular torque with
-    exp([M_0 L_H/EI]_x) x = r (REFERENCES.md, "The exact hook response")."""
+    exp([M_0 L_H/EI]_x) x = r (docs/references.md, "Pitfalls")."""
 
     def prepare(self, k_h):
         return jnp.asarray(k_h, float)
@@ -219,7 +218,7 @@ def rft_flagellum_resistance(flagellum, fluid, *, n: int = 400):
     A cheap, differentiable alternative to `stokes.flagellum_resistance` (no hydrodynamic
     interaction along the filament): the centreline `mesh.helix_centreline(flagellum, n)`
     (own frame, axis +x, handedness as in `mesh`) with Gray-Hancock coefficients
-    xi_par = 2 pi mu / (ln(2P/r) - 1/2), xi_perp = 2 xi_par (REFERENCES.md, 1D model of Son
+    xi_par = 2 pi mu / (ln(2P/r) - 1/2), xi_perp = 2 xi_par (docs/references.md, 1D model of Son
     et al.), plus the filament's spin drag 4 pi mu r^2 per length, integrated by the
     trapezoid rule in arclength:
     R = int [[G, -G [x]], [[x] G, -[x] G [x] + xi_rot t t^T]] ds,

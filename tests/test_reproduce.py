@@ -86,3 +86,48 @@ def test_unwritable_out_is_a_clear_error(tmp_path, fake_stages, capsys):
 def test_unknown_stage(tmp_path, fake_stages):
     with pytest.raises(ValueError, match="unknown"):
         reproduce.reproduce(tmp_path, stages=["three"])
+
+
+FIGURES = (
+    "fig1_mean.png",
+    "fig1.png",
+    "fig2.png",
+    "fig3.png",
+    "fig4_flexible_flagellum.png",
+    "fig5.png",
+    "fig6.png",
+    "fig7.png",
+    "fig_flick_deflection.png",
+    "fig_flick_trajectory.png",
+)
+
+
+@pytest.mark.validation
+def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monkeypatch, capsys):
+    """`jaxflick reproduce --quick` twice, each from a cold cache: every figure, the same
+    summary.json byte for byte; a third call re-uses every finished stage."""
+    runs = []
+    for i in range(2):
+        monkeypatch.setenv("JAXFLICK_CACHE", str(tmp_path / f"cache{i}"))
+        out = tmp_path / f"results{i}"
+        assert cli.main(["reproduce", "--out", str(out), "--quick"]) == 0
+        runs.append((out / "summary.json").read_text())
+    assert runs[0] == runs[1]
+    for name in FIGURES:
+        assert (out / name).stat().st_size > 10_000, name
+    assert (out / "movie_flick.gif").stat().st_size > 10_000
+    summary = json.loads(runs[0])
+    assert summary["quick"] is True
+    assert list(summary["stages"]) == [n for n, _ in reproduce.STAGES]
+    assert summary["stages"]["stability"]["resolution"] == {
+        "body_kwargs": {"n": 200},
+        "flagellum_kwargs": {"n_per_ring": 5, "max_spacing_ratio": 1.3},
+    }
+    report = (out / "report.md").read_text()
+    assert "| stability | kh_star |" in report
+    assert "*synthetic*" in report  # the runs stage is fed by the synthetic stand-in
+    capsys.readouterr()
+    assert cli.main(["reproduce", "--out", str(out), "--quick"]) == 0
+    captured = capsys.readouterr()
+    assert (captured.out + captured.err).count("re-used") == len(reproduce.STAGES)
+    assert (out / "summary.json").read_text() == runs[1]

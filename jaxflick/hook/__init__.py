@@ -12,7 +12,7 @@ d1 = y, d2 = z, d3 = x):
 - `linear_response` (Eqs 4-5, fitted as in Appendix A; anchored or free-intercept lines),
   `linear_fit_data` (the fits with their data and errors), `paper_coefficients` (Eq A1, for
   comparison only).
-- `euler_criterion`, `critical_loads`: static Euler/Greenhill buckling (SI).
+- `euler_criterion`, `critical_loads`, `euler_load_scale`: static Euler/Greenhill buckling (SI).
 - SI wrappers: `deflection` (a `params.Hook` with torques in N m and force in N) and
   `force_effect` (Fig 7).
 """
@@ -22,6 +22,7 @@ from ._dimensional import deflection as deflection
 from ._dimensional import force_effect as force_effect
 from ._euler import critical_loads as critical_loads
 from ._euler import euler_criterion as euler_criterion
+from ._euler import euler_load_scale as euler_load_scale
 from ._exact import exact_bending_torque as exact_bending_torque
 from ._exact import exact_end_direction as exact_end_direction
 from ._exact import exact_fold as exact_fold
@@ -44,6 +45,7 @@ __all__ = [
     "critical_loads",
     "end_angles",
     "euler_criterion",
+    "euler_load_scale",
     "exact_bending_torque",
     "exact_end_direction",
     "exact_fold",

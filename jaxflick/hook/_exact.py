@@ -1,4 +1,4 @@
-"""Exact hook map for F_0 = 0 and GJ = EI, and its inverse (REFERENCES.md, "Closed-form checks").
+"""Exact hook map for F_0 = 0 and GJ = EI, and its inverse (docs/references.md, "Hook").
 
 With F = 0 and Gamma = 1, Eq 2 gives M' = 0 and Eq 1 gives kappa = M (lab frame, in units
 of 1/L_H), so every frame vector turns about the fixed axis M0/|M0| at the constant rate
@@ -54,7 +54,7 @@ def _exact_direction_jit(k_h, mv, motor_sign):
 
 
 def exact_end_direction(k_h, m, motor_sign=1.0):
-    """Exact end tangent d3(L_H) of the hook for F_0 = 0, GJ = EI (REFERENCES.md).
+    """Exact end tangent d3(L_H) of the hook for F_0 = 0, GJ = EI (docs/references.md).
 
     d3(L_H) = Rot(M0/|M0|, |M0|) x with M0 = (motor_sign x + m_y y + m_z z)/k_h
     (nondimensional, unit EI/L_H), by Rodrigues' formula. Same conventions as `solve`.

@@ -8,7 +8,7 @@ Fit forms (`fit=`):
 - "anchored" (default): theta through the origin (alpha_theta = sum m theta / sum m^2);
   phi through its own m = 0 value (beta_phi = phi(0+), the limit computed by `end_angles`;
   alpha_phi = sum m (phi - beta_phi) / sum m^2). phi is even in m, so this is the form that
-  reproduces Eq A1's beta_phi = 0.5/k_h (REFERENCES.md, "Closed-form checks").
+  reproduces Eq A1's beta_phi = 0.5/k_h (docs/references.md, "Hook").
 - "free": theta through the origin as above; phi by an unconstrained least-squares line
   (free intercept = beta_phi). It underestimates beta_phi (about 10% at 1/k_h = 3).
 """

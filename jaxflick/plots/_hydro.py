@@ -5,28 +5,26 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..params import EI_EULER_SON, EI_UNWOUND
+from ..hook import critical_loads
+from ..params import EI_EULER_SON, EI_UNWOUND, Hook
 
-__all__ = ["fig1_mean", "euler_critical"]
-
-
-def euler_critical(ei, hook_length=100e-9):
-    """(F_cr, M_cr) = (pi^2 EI / L_H^2, 2 pi EI / L_H) for a pinned-pinned hook (REFERENCES.md)."""
-    return np.pi**2 * ei / hook_length**2, 2 * np.pi * ei / hook_length
+__all__ = ["fig1_mean"]
 
 
-def fig1_mean(points, *, ei=EI_UNWOUND, ei_dashed=EI_EULER_SON, hook_length=100e-9, speed=None):
+def fig1_mean(points, *, ei=EI_UNWOUND, ei_dashed=EI_EULER_SON, hook_length=None, speed=None):
     """Fig 1 panel: F/F_cr against M/M_cr (normalized with `ei`), Euler lines, model points.
 
     **Arguments:** `points`: dict label -> (F_x in N, M_x in N m, marker style dict or None),
     e.g. the regularized-Stokeslet and 1D-model loads of the mean geometry; `ei` (normalization
     and solid Euler line, default EI_u), `ei_dashed` (dashed line, default 1e-26 N m^2, drawn in
-    the `ei` normalization as the paper does), `hook_length` (m), `speed` (m/s, for the title).
+    the `ei` normalization as the paper does), `hook_length` (m, default `Hook().length`),
+    `speed` (m/s, for the title).
 
     **Returns:** `matplotlib.figure.Figure`. Paper Fig 1 (main panel; the per-run points come
     with the runs stage).
     """
-    f_cr, m_cr = euler_critical(ei, hook_length)
+    hook_length = Hook().length if hook_length is None else hook_length
+    f_cr, m_cr = (float(x) for x in critical_loads(ei, hook_length))
     scale = ei_dashed / ei
     fig = Figure(figsize=(5.0, 4.0), constrained_layout=True)
     ax = fig.add_subplot()

@@ -44,16 +44,12 @@ def mean_swimmer(speed=TYPICAL_SPEED, *, phases=(0.0,), n_body=None, n_per_ring=
     }
 
 
-def _euler_speed(f, m):
-    """Scale factor q > 0 with q f + (q m)^2 = 1 (loads linear in the swimming speed)."""
-    return (-f + np.sqrt(f**2 + 4 * m**2)) / (2 * m**2)
-
-
 def run(out: Path, quick: bool) -> dict:
     """Compute the stage's numbers and figure into `out`; return summary entries (floats)."""
     from .. import stokes
-    from ..params import EI_EULER_SON, EI_UNWOUND, CellBody, Flagellum, Fluid
-    from ..plots._hydro import euler_critical, fig1_mean
+    from ..hook import critical_loads, euler_load_scale
+    from ..params import EI_EULER_SON, EI_UNWOUND, CellBody, Flagellum, Fluid, Hook
+    from ..plots import fig1_mean
 
     out = Path(out)
     body, flag, fluid = CellBody(), Flagellum(), Fluid()
@@ -63,7 +59,8 @@ def run(out: Path, quick: bool) -> dict:
     np.savez(out / "resistance_matrices.npz", R_body=rc, R_body_oberbeck=rc_exact, R_flagellum=rf)
     phases = (0.0,) if quick else (0.0, np.pi / 2, np.pi, 3 * np.pi / 2)
     m = mean_swimmer(TYPICAL_SPEED, phases=phases)
-    f_cr, m_cr = euler_critical(EI_UNWOUND)
+    hook_length = Hook().length
+    f_cr, m_cr = (float(x) for x in critical_loads(EI_UNWOUND, hook_length))
     points = {
         "regularized Stokeslets (filled)": (m["F_x"], m["M_x"], {"marker": "o", "color": "C3"}),
         "1D model, Gray-Hancock (open)": (
@@ -85,6 +82,8 @@ def run(out: Path, quick: bool) -> dict:
         - 1
     )
     note_speed = f"Table I mean geometry at a chosen typical speed {TYPICAL_SPEED * 1e6:.0f} um/s"
+    # Loads at the chosen speed are reported as values; compared with the paper's load ranges
+    # they would only restate the choice of speed. The ratios to the 1D model do not depend on it.
     f_ratio = m["F_x"] / m["rft_gh"]["F_x"]
     m_ratio = m["M_x"] / m["rft_gh"]["M_x"]
     return {
@@ -107,7 +106,7 @@ def run(out: Path, quick: bool) -> dict:
         "M_over_Mcr_EIu": m["M_x"] / m_cr,
         "euler_EIu": m["F_x"] / f_cr + (m["M_x"] / m_cr) ** 2,
         # loads are linear in speed: speed where F/F_cr + (M/M_cr)^2 = 1 (EI_u), um/s
-        "euler_EIu_speed_um_s": _euler_speed(m["F_x"] / f_cr, m["M_x"] / m_cr)
+        "euler_EIu_speed_um_s": float(euler_load_scale(m["F_x"], m["M_x"], EI_UNWOUND, hook_length))
         * TYPICAL_SPEED
         * 1e6,
         "distance_per_flagellar_turn_um": {
@@ -128,15 +127,5 @@ def run(out: Path, quick: bool) -> dict:
             "paper": 2.4,
             "note": f"{note_speed}; Gray-Hancock 1D model (Lighthill: "
             f"{m['M_x'] / m['rft_lighthill']['M_x']:.2f})",
-        },
-        "F_x_in_paper_range_pN": {
-            "ours": m["F_x"] * 1e12,
-            "paper": [0.4, 1.7],
-            "note": f"{note_speed}; paper range over all runs",
-        },
-        "M_x_in_paper_range_pNnm": {
-            "ours": m["M_x"] * 1e21,
-            "paper": [700, 2860],
-            "note": f"{note_speed}; paper range over all runs",
         },
     }

@@ -51,7 +51,6 @@ def sensitivities(quick: bool) -> dict:
             "d_ln_kh_d_ln_p": sens_s,
             "sum": float(sum(sens_s.values())),
             "resolution": dict(SENSITIVITY_RESOLUTION) or "stokes defaults",
-            "seconds": t_s,
             "note": "forward-mode autodiff through the regularized-Stokeslet mesh, assembly "
             "and LU solve + implicit derivative of rho(k*, p) = 1; the sum is 0 by scale "
             "invariance (k* is dimensionless)",
@@ -61,6 +60,7 @@ def sensitivities(quick: bool) -> dict:
             "d_ln_kh_d_ln_p": sens_r,
             "note": "same, through the closed-form spheroid + resistive-force-theory matrices",
         },
+        "timings": {"kh_sensitivities_stokeslet_s": round(t_s, 2)},
     }
 
 
@@ -117,7 +117,7 @@ def compute(quick: bool) -> dict:
 
     traj_b, traj_c = pick(1.0), pick(0.36)
     n_b = n_c = n_rev
-    # The sense of the phi_M rotation (REFERENCES.md pitfall): the inconsistent, reversed sense
+    # The sense of the phi_M rotation (docs/references.md pitfall): the inconsistent, reversed sense
     # for comparison with the paper's amplitude (full mode only).
     reversed_max = float("nan")
     if not quick:

@@ -12,7 +12,7 @@ interaction with the cell body and hook is ignored, as in the paper (§III.B).
     radius: a continuous line of these Stokeslets has perpendicular drag per length for a
     mode of wavenumber k of zeta_perp(k) = 4 pi mu / (K0(k eps) + k eps K1(k eps))
     (`centreline_zeta_perp`), matching slender-body theory for radius a when eps ~ 1.65 a
-    (REFERENCES.md). Default eps = 3 filament radii (a few radii, smoother kernel; see the
+    (docs/references.md). Default eps = 3 filament radii (a few radii, smoother kernel; see the
     sensitivity study in benchmarks/results_rod.md).
 (a) `SegmentCoupling` — the paper's Appendix B: each node carries a rigid cylinder of length
     ds and filament radius a with `n_rings` x `n_around` surface regularized Stokeslets; the

@@ -24,7 +24,7 @@ Stress resultants at half points: F = sum_i b_i (sigma_i - sigma0_i) d^i (Eq 11)
 M = sum_i a_i (kappa_i - Omega_i) d^i (Eq 12).
 Loads exerted by the rod on the fluid at node k (force g_k, N; torque m_k, N m): minus the
 energy gradient, g_k = -dE/dX_k and m_k = -dE/dtheta_k with q_k -> q_k + 1/2 (0, theta_k) q_k.
-For the stretching part g_k = F_{k+1/2} - F_{k-1/2} exactly (REFERENCES.md); the torque agrees
+For the stretching part g_k = F_{k+1/2} - F_{k-1/2} exactly (docs/references.md); the torque agrees
 with Lim et al.'s n_k ds to O(ds). Deriving both from one energy makes dE/dt = -L . M L <= 0
 for any symmetric positive semidefinite mobility M, so a free rod's energy never increases.
 """
@@ -193,7 +193,7 @@ def higdon_centreline(flagellum, n: int, *, handed: str = "left", n_fine: int = 
 
     x = a, y = R (1 - exp(-k_E^2 a^2)) cos(k a), z = -h R (1 - exp(-k_E^2 a^2)) sin(k a)
     (h = +1 left-handed, -1 right-handed), k = 2 pi / P, k_E = taper k; axial coordinate a
-    solved so the contour length is L (REFERENCES.md "Shapes"). Local fallback used when
+    solved so the contour length is L (docs/references.md, "Shapes"). Local fallback used when
     `jaxflick.mesh.helix_centreline` is absent.
 
     **Returns:** points (n, 3) m, unit tangents (n, 3), arclength (n,) m.
@@ -233,7 +233,7 @@ def helix_rod(flagellum, n_segments: int, *, handed: str = "left"):
         raise ValueError(f"n_segments = {n_segments} invalid; need >= 2")
     pts = tan = None
     try:
-        from ..mesh import helix_centreline  # written by the hydrodynamics engineer
+        from ..mesh import helix_centreline
 
         out = helix_centreline(flagellum, int(n_segments) + 1)
         pts, tan = out[0], out[1]

@@ -115,7 +115,7 @@ def sphere_resistance(radius, viscosity):
 def _spheroid_coefficients(a, b, mu):
     """(F_par, F_perp, T_par, T_perp) of a prolate spheroid (Oberbeck 1876; Chwang & Wu 1975).
 
-    e = sqrt(1 - b^2/a^2), L = ln((1+e)/(1-e)) (REFERENCES.md "Closed-form checks"). For
+    e = sqrt(1 - b^2/a^2), L = ln((1+e)/(1-e)) (docs/references.md, "Closed-form checks"). For
     e < 1e-3 the sphere limit with its first correction is used (the formulas cancel there).
     """
     e2 = 1 - (b / a) ** 2
