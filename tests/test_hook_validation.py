@@ -109,7 +109,7 @@ def test_euler_criterion_matches_greenhill_derivation():
 
 
 def test_euler_constants_for_the_hook():
-    """EI_u = 3.6e-26 N m^2, L_H = 100 nm: F_cr = 35.5 pN, M_cr = 2262 pN nm (REFERENCES.md).
+    """EI_u = 3.6e-26 N m^2, L_H = 100 nm: F_cr = 35.5 pN, M_cr = 2262 pN nm (docs/references.md).
 
     Tolerance: the quoted rounding (0.05 pN, 0.5 pN nm); also EI = 1e-26: 9.87 pN, 628 pN nm.
     """
@@ -122,6 +122,19 @@ def test_euler_constants_for_the_hook():
     assert float(
         hook.euler_criterion(0.0, 2 * np.pi * EI_UNWOUND / 100e-9, EI_UNWOUND, 100e-9)
     ) == pytest.approx(1.0, rel=1e-14)
+
+
+def test_euler_load_scale_reaches_the_line():
+    """q from `euler_load_scale` puts (q F, q M) on the Greenhill line (1e-12), and the limits:
+    pure compression q = F_cr/F, pure torque q = M_cr/|M|, tension without torque inf."""
+    EI, L = EI_UNWOUND, 100e-9
+    f_cr, m_cr = (float(x) for x in hook.critical_loads(EI, L))
+    for F, M in ((1.7e-12, 2.48e-18), (-0.5e-12, 1e-18), (30e-12, 0.0), (0.0, -3e-18)):
+        q = float(hook.euler_load_scale(F, M, EI, L))
+        assert float(hook.euler_criterion(q * F, q * M, EI, L)) == pytest.approx(1.0, abs=1e-12)
+    assert float(hook.euler_load_scale(30e-12, 0.0, EI, L)) == pytest.approx(f_cr / 30e-12)
+    assert float(hook.euler_load_scale(0.0, -3e-18, EI, L)) == pytest.approx(m_cr / 3e-18)
+    assert float(hook.euler_load_scale(-1e-12, 0.0, EI, L)) == np.inf
 
 
 # ---------------------------------------------------------------------------------------------
