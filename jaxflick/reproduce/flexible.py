@@ -197,7 +197,7 @@ def run(out: Path, quick: bool) -> dict:
         "k_star_line": {
             "ours": k_star,
             "paper": KH_STAR,
-            "note": "from the stability stage (nan if it has not run)",
+            "note": "k_H* of the stage swimmer (stability.critical_kh), drawn in Fig 4",
         },
         "movies": movies,
         "implicit_steps": {f"{c['k']:.2f}": c["steps"] for c in cases},
