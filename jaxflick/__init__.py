@@ -7,7 +7,8 @@ Modules (one capability each): `hook` (Kirchhoff rod, Eqs 1-5, A1), `mesh` and `
 (regularized Stokeslets, resistance matrices, free swimmer), `rft` (1D model of Son et al.),
 `swim` (rigid flagellum on a linearized hook, Eqs 6-8), `stability` (return map, Floquet
 multipliers, k_H*), `rod` (flexible flagellum, Eqs 9-12), `runs` and `fit` (observed runs,
-stiffness fitting), `plots` (one function per figure). Submodules are imported on first use.
+stiffness fitting), `sweep` (parameter sweeps sharded over devices and hosts), `plots`
+(one function per figure). Submodules are imported on first use.
 """
 
 import importlib
@@ -34,6 +35,7 @@ _SUBMODULES = (
     "runs",
     "stability",
     "stokes",
+    "sweep",
     "swim",
 )
 

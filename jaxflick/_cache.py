@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cache_dir", "cached_arrays", "key_hash"]
+__all__ = ["cache_dir", "cached_arrays", "key_hash", "read_entry", "write_entry"]
 
 
 def cache_dir() -> Path:
@@ -89,3 +89,32 @@ def cached_arrays(
     np.savez(tmp, __key__=np.asarray(text), __checksum__=np.asarray(_checksum(arrays)), **arrays)
     os.replace(tmp, path)
     return arrays
+
+
+def read_entry(path: Path, key: dict) -> dict[str, np.ndarray] | None:
+    """The arrays of the entry at `path` when it holds `key` and its checksum matches, else
+    None (missing, stale, corrupt or unreadable). The format is that of `cached_arrays`."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            stored_key = str(data["__key__"])
+            stored_sum = str(data["__checksum__"])
+            arrays = {k: data[k] for k in data.files if not k.startswith("__")}
+    except Exception:  # unreadable or truncated file: treated as missing
+        return None
+    if stored_key != _canonical(key) or stored_sum != _checksum(arrays):
+        return None
+    return arrays
+
+
+def write_entry(path: Path, key: dict, arrays: dict[str, np.ndarray]) -> None:
+    """Write `arrays` with `key` and their checksum to `path` atomically (temp file, rename)."""
+    path = Path(path)
+    arrays = {k: np.asarray(v) for k, v in arrays.items()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    meta = {"__key__": np.asarray(_canonical(key)), "__checksum__": np.asarray(_checksum(arrays))}
+    np.savez(tmp, **meta, **arrays)
+    os.replace(tmp, path)

@@ -15,3 +15,4 @@ from ._rod import fig4 as fig4
 from ._runs import fig1_runs as fig1_runs
 from ._runs import fig5_runs as fig5_runs
 from ._stability import fig3 as fig3
+from ._sweep import fig_sweep as fig_sweep

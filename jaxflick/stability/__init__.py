@@ -32,6 +32,7 @@ Layout: `_map` (section, return map, Floquet, sweep), `_critical` (k_H*, batch,
 sensitivities), `_crosscheck` (line map, section points).
 """
 
+from ._critical import CRITICAL_RESULTS as CRITICAL_RESULTS
 from ._critical import GEOMETRY_PARAMETERS as GEOMETRY_PARAMETERS
 from ._critical import CriticalResult as CriticalResult
 from ._critical import _critical_loop as _critical_loop
@@ -59,6 +60,7 @@ from ._map import section_orientation as section_orientation
 from ._map import spectral_radius as spectral_radius
 
 __all__ = [
+    "CRITICAL_RESULTS",
     "CriticalResult",
     "FloquetResult",
     "critical_kh",

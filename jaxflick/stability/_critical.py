@@ -22,7 +22,29 @@ def _rho_minus_one(k_h, sw, n_steps):
     return spectral_radius(J) - 1.0
 
 
+# Result codes of the k_H* search (`critical_kh_batch(..., throw=False)`): index -> reason.
+CRITICAL_RESULTS = (
+    "converged",
+    "stable over the whole scan grid: no crossing of max|multiplier| = 1 in k_range",
+    "unstable already at the stiff end k_range[1]",
+    "Newton did not converge within max_steps",
+    "non-finite k_h (a fixed point or multiplier failed)",
+)
+
+
 def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
+    """`_critical_core` raising (eqx.error_if) where it fails. Returns (k*, steps, bracket)."""
+    k, nit, bracket, code = _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps)
+    k = eqx.error_if(
+        k,
+        code != 0,
+        "critical_kh: no crossing of max|multiplier| = 1 on the scan grid, or Newton did not "
+        "converge (widen k_range or raise max_steps)",
+    )
+    return k, nit, bracket
+
+
+def _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps):
     """Bracketing walk down `k_grid` then Newton, in ONE while loop around jvp(g).
 
     Every iteration evaluates (g, dg/dk) = jax.jvp(g) at the current k (dg/dk by forward-mode
@@ -30,7 +52,8 @@ def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
     through the optimistix fixed point). Phase 0 walks the descending grid until g > 0 (the
     first unstable stiffness from above) and starts Newton at the log-linear interpolation of
     the bracket; phase 1 is Newton, k <- k - g / g'. One instance of jvp(g) in the graph keeps
-    the compile time down. Returns (k*, Newton steps, bracket (2,)).
+    the compile time down. Returns (k*, Newton steps, bracket (2,), result code): the code
+    indexes `CRITICAL_RESULTS` (0 converged); nothing raises here.
     """
     n_grid = k_grid.shape[0]
 
@@ -48,8 +71,9 @@ def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
         w = st["g_prev"] / (st["g_prev"] - g)
         k_interp = jnp.exp(jnp.log(st["k_prev"]) + w * (jnp.log(k) - jnp.log(st["k_prev"])))
         nxt = jnp.minimum(st["i"] + 1, n_grid - 1)
-        ran_out = (st["phase"] == 0) & ~found & (st["i"] + 1 >= n_grid)
-        ran_out = ran_out | ((st["i"] == 0) & (g > 0))  # unstable already at the stiff end
+        grid_out = (st["phase"] == 0) & ~found & (st["i"] + 1 >= n_grid)
+        stiff_end = (st["i"] == 0) & (g > 0)  # unstable already at the stiff end
+        ran_out = grid_out | stiff_end
         # phase 1: Newton
         step = g / dg
         k_newton = k - step
@@ -66,7 +90,11 @@ def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
             "bracket": bracket,
             "n_newton": n_newton,
             "done": conv | ran_out | (n_newton >= max_steps),
-            "failed": ran_out | ((n_newton >= max_steps) & ~conv) | ~jnp.isfinite(k_new),
+            "code": jnp.select(
+                [stiff_end, grid_out, (n_newton >= max_steps) & ~conv, ~jnp.isfinite(k_new)],
+                [2, 1, 3, 4],
+                0,
+            ),
         }
 
     st0 = {
@@ -78,16 +106,10 @@ def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
         "bracket": jnp.stack([k_grid[-1], k_grid[0]]),
         "n_newton": jnp.asarray(0),
         "done": jnp.asarray(False),
-        "failed": jnp.asarray(False),
+        "code": jnp.asarray(0),
     }
     st = jax.lax.while_loop(cond, body, st0)
-    k = eqx.error_if(
-        st["k_prev"],
-        st["failed"],
-        "critical_kh: no crossing of max|multiplier| = 1 on the scan grid, or Newton did not "
-        "converge (widen k_range or raise max_steps)",
-    )
-    return k, st["n_newton"], st["bracket"]
+    return st["k_prev"], st["n_newton"], st["bracket"], st["code"]
 
 
 def _kstar_diff(sw, k_grid, n_steps=32, rtol=1e-10, atol=1e-10, max_steps=30):
@@ -177,39 +199,68 @@ def critical_kh(
 
 
 @eqx.filter_jit
-def _batch_jit(sw, body_resistances, k_grid, n_steps, rtol, atol, max_steps):
-    def one(Rb):
-        s = eqx.tree_at(lambda m: m.body_resistance, sw, Rb)
-        return _critical_loop(s, k_grid, n_steps, rtol, atol, max_steps)[0]
+def _batch_jit(sw, body_resistances, flagellum_resistances, k_grid, n_steps, rtol, atol, max_steps):
+    def one(Rb, Rf):
+        s = eqx.tree_at(lambda m: (m.body_resistance, m.flagellum_resistance), sw, (Rb, Rf))
+        return _critical_core(s, k_grid, n_steps, rtol, atol, max_steps)
 
-    return jax.vmap(one)(body_resistances)
+    k, _, _, code = jax.vmap(one)(body_resistances, flagellum_resistances)
+    return k, code
 
 
 def critical_kh_batch(
     swimmer: Swimmer,
     body_resistances,
     *,
+    flagellum_resistances=None,
     k_range=(0.25, 2.0),
     n_scan: int = 10,
     n_steps: int = 32,
     rtol: float = 1e-10,
     atol: float = 1e-10,
     max_steps: int = 30,
+    throw: bool = True,
 ):
-    """k_H* for a batch of cell bodies, vmapped under one compilation.
+    """k_H* for a batch of cell bodies (and flagella), vmapped under one compilation.
 
     **Arguments:** `swimmer` (template: flagellum, hook model, motor torque),
     `body_resistances` (B, 6, 6) body resistance matrices about the attachment point (e.g.
     `jax.vmap(lambda b: stokes.spheroid_resistance(b, fluid, gap=0.0))(bodies)` for a batched
-    `CellBody`, or stacked `stokes.body_resistance` results), other arguments as `critical_kh`.
-    **Returns:** (B,) critical k_h.
+    `CellBody`, or stacked `stokes.body_resistance` results), `flagellum_resistances`
+    (B, 6, 6) per-point flagellum matrices (default: the template's for every point), `throw`
+    (True: a point that fails raises; False: see Returns), other arguments as `critical_kh`.
+    **Returns:** (B,) critical k_h; with `throw=False`, `(k_h, result)`: `k_h` (B,) NaN where
+    the search failed and `result` (B,) int codes indexing `CRITICAL_RESULTS` (0 converged).
+    **Raises:** `ValueError` for bad shapes or scan settings (before tracing).
     """
     R = jnp.asarray(body_resistances, float)
     if R.ndim != 3 or R.shape[1:] != (6, 6):
         raise ValueError(f"body_resistances has shape {R.shape}; expected shape (B, 6, 6)")
+    if flagellum_resistances is None:
+        F = jnp.broadcast_to(jnp.asarray(swimmer.flagellum_resistance, float), R.shape)
+    else:
+        F = jnp.asarray(flagellum_resistances, float)
+        if F.shape != R.shape:
+            raise ValueError(
+                f"flagellum_resistances has shape {F.shape}; expected {R.shape} (as "
+                "body_resistances)"
+            )
     _check_scan(k_range, n_scan)
     _check_n_steps(n_steps)
-    return _batch_jit(swimmer, R, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
+    if not isinstance(throw, bool):
+        raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
+    k, code = _batch_jit(
+        swimmer, R, F, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps
+    )
+    if throw:
+        return eqx.error_if(
+            k,
+            code != 0,
+            "critical_kh_batch: no crossing of max|multiplier| = 1 on the scan grid, or Newton "
+            "did not converge for some body (widen k_range or raise max_steps; throw=False "
+            "reports the failing points instead)",
+        )
+    return jnp.where(code == 0, k, jnp.nan), code
 
 
 GEOMETRY_PARAMETERS = (
