@@ -15,6 +15,7 @@ _COMMANDS = (
     "jaxflick.commands.stability",
     "jaxflick.commands.flex",
     "jaxflick.commands.flick",
+    "jaxflick.commands.sweep",
 )
 
 

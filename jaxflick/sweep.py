@@ -291,7 +291,7 @@ def read_table(path) -> Points:
 
 
 # ------------------------------------------------------------------------------ quantities
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)  # hashed by identity (compiled-program cache)
 class Quantity:
     """A quantity a sweep can evaluate.
 
@@ -755,10 +755,9 @@ def initialize_distributed(
 
 
 @functools.lru_cache(maxsize=16)
-def _program(name: str, options_json: str, mesh: Mesh):
+def _program(q: Quantity, options_json: str, mesh: Mesh):
     """One compiled program per quantity, options and mesh: the batch compute, jit-compiled
     with its inputs and outputs sharded along the point axis of `mesh`."""
-    q = QUANTITIES[name]
     options = json.loads(options_json)
 
     def local(inputs):
@@ -798,7 +797,7 @@ def _run_chunk(q, options, cols, rows, mesh, chunk_size):
         )
         for k, a in inputs.items()
     }
-    out, code = _program(q.name, json.dumps(options, sort_keys=True), mesh)(garr)
+    out, code = _program(q, json.dumps(options, sort_keys=True), mesh)(garr)
     if jax.process_count() > 1:
         from jax.experimental import multihost_utils
 
@@ -884,6 +883,9 @@ def _csv_text(res: SweepResult, units: str) -> str:
     def scale(unit):
         return 1.0 if units == "si" else unit.factor
 
+    def num(x):  # SI: exact round trip; lab: 15 digits (drops the unit conversion's last bit)
+        return repr(float(x)) if units == "si" else repr(float(f"{x:.15g}"))
+
     pcols = list(res.parameters)
     ocols = list(res.values)
     buf = io.StringIO()
@@ -896,8 +898,8 @@ def _csv_text(res: SweepResult, units: str) -> str:
     )
     for i in range(res.points.n):
         row = [str(i)]
-        row += [repr(float(res.parameters[p][i] / scale(PARAMETERS[p].unit))) for p in pcols]
-        row += [repr(float(res.values[o][i] / scale(OUTPUTS[o]))) for o in ocols]
+        row += [num(res.parameters[p][i] / scale(PARAMETERS[p].unit)) for p in pcols]
+        row += [num(res.values[o][i] / scale(OUTPUTS[o])) for o in ocols]
         c = int(res.result[i])
         row += ["ok", ""] if c == 0 else ["failed", res.reasons[c]]
         w.writerow(row)
