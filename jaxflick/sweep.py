@@ -66,7 +66,6 @@ from jax.sharding import PartitionSpec as P
 from . import __version__
 from ._cache import key_hash, read_entry, write_entry
 from .params import EI_UNWOUND, MOTOR_TORQUE_TYPICAL, CellBody, Flagellum, Fluid, Hook
-from .stability import CRITICAL_RESULTS
 
 __all__ = [
     "OUTPUTS",
@@ -307,7 +306,8 @@ class Quantity:
     - `compute(inputs, options) -> (outputs, result)`: traceable (jit, shard_map) over a
       batch of `prepare`'s arrays; `outputs` name -> (b,) and `result` (b,) int codes
       indexing `reasons` (0: ok). Each point's outputs must not depend on the others.
-    - `reasons`: text per result code; `finish(table, given, values) -> dict`: optional
+    - `reasons`: text per result code (or a function returning it, resolved on first use,
+      so that importing this module stays light); `finish(table, given, values) -> dict`: optional
       host-side extra output columns from the complete table, the names the user gave and
       the outputs.
     - `needs_stiffness`: the quantity uses k_H (given, or EI / (|M_M| L_H) from `hook_ei`,
@@ -322,7 +322,7 @@ class Quantity:
     compute: Callable
     options: Mapping = dataclasses.field(default_factory=dict)
     required: tuple[str, ...] = ()
-    reasons: tuple[str, ...] = ("ok",)
+    reasons: tuple[str, ...] | Callable[[], tuple[str, ...]] = ("ok",)
     main: str = ""
     finish: Callable | None = None
     needs_stiffness: bool = False
@@ -475,6 +475,12 @@ def _compute_kh_star(inp, options):
     return {"k_h_star": k}, code
 
 
+def _kh_star_reasons():
+    from .stability import CRITICAL_RESULTS
+
+    return ("ok",) + tuple(CRITICAL_RESULTS[1:])
+
+
 def _finish_kh_star(full, given, values):
     if not any(p in given for p in _STIFFNESS):
         return {}
@@ -571,7 +577,7 @@ register(
         },
         prepare=_prep_kh_star,
         compute=_compute_kh_star,
-        reasons=("ok",) + CRITICAL_RESULTS[1:],
+        reasons=_kh_star_reasons,
         main="k_h_star",
         finish=_finish_kh_star,
     )
@@ -732,7 +738,8 @@ def initialize_distributed(
     process_id: int | None = None,
 ) -> None:
     """Join a multi-host run (`jax.distributed.initialize`): call once per process, before
-    any JAX computation, then `sweep` uses every host's devices.
+    any JAX computation and before importing other jaxflick modules (some create arrays at
+    import, which starts JAX's backend), then `sweep` uses every host's devices.
 
     Missing arguments come from the environment: `JAX_COORDINATOR_ADDRESS` (host:port of
     process 0), `JAX_NUM_PROCESSES`, `JAX_PROCESS_ID`; else JAX's cluster detection (under
@@ -1030,7 +1037,16 @@ def sweep(
     }
     files = {}
     res = SweepResult(
-        q.name, points, cols, values, result, q.reasons, tuple(computed), loaded, settings, files
+        q.name,
+        points,
+        cols,
+        values,
+        result,
+        q.reasons() if callable(q.reasons) else tuple(q.reasons),
+        tuple(computed),
+        loaded,
+        settings,
+        files,
     )
     if out_dir is not None and lead:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -292,3 +292,48 @@ def test_kh_star_sweep_vs_critical_kh_and_failure_reason(tmp_path):
     high = sw.sweep("kh_star", pts, options={**opts, "k_range": [1.6, 2.0]}, progress=False)
     assert (high.result == 1).all() and np.isnan(high.values["k_h_star"]).all()
     assert high.reason[0].startswith("stable over the whole scan grid")
+
+
+_TWO_PROCESS_SCRIPT = """
+import sys
+from jaxflick import sweep as sw
+sw.initialize_distributed(sys.argv[3], num_processes=2, process_id=int(sys.argv[2]))
+import numpy as np
+pts = sw.grid(k_h=np.linspace(0.3, 2.0, 5), m=[0.0, 0.15, 0.4])
+sw.sweep("end_angles", pts, options={"n_steps": 64}, out_dir=sys.argv[1], chunk_size=5,
+         progress=False)
+"""
+
+
+@pytest.mark.slow
+def test_two_processes_match_one_device(tmp_path):
+    """Multi-host path on one machine: 2 processes x 2 host devices (jax.distributed,
+    gloo) give the 1-device results; only process 0 writes the files."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = dict(os.environ)
+    env["XLA_FLAGS"] = "--xla_force_host_platform_device_count=2"
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    out = tmp_path / "mh"
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-c", _TWO_PROCESS_SCRIPT, str(out), str(i), f"127.0.0.1:{port}"],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for i in (0, 1)
+    ]
+    for p in procs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err
+    settings = json.loads((out / "settings.json").read_text())
+    assert settings["devices"] == 4 and settings["processes"] == 2
+    rows = _read_csv(out / "results.csv")
+    got = np.array([[float(r["theta_rad"]), float(r["phi_rad"])] for r in rows])
+    ref = _run_on_devices(1, tmp_path / "d1")
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
