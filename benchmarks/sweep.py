@@ -9,8 +9,8 @@ spheroid + resistive-force matrices, tangent hook, the package's default scan an
 32 points in one chunk. Per process: the first call (compile + run), then the best of
 `--repeat` warm calls (run only; the compiled program is reused); compile = first - warm.
 Memory per chunk: XLA's memory analysis of the compiled chunk program (arguments, outputs,
-temporaries, summed over devices) and the process's peak RSS. Results of the two runs are
-compared point by point. --quick: 8 geometries, one warm repeat.
+temporaries, as XLA reports them for the sharded program) and the process's peak RSS.
+Results of the two runs are compared point by point. --quick: 8 geometries, one warm repeat.
 """
 
 from __future__ import annotations
@@ -30,8 +30,14 @@ OPTIONS = {"body_model": "spheroid", "flagellum_model": "rft", "hook_model": "ta
 
 
 def _worker(n_geo: int, repeat: int) -> dict:
+    import tempfile
+
     import jax
     import numpy as np
+
+    # A fresh persistent compilation cache: the timed first call compiles from scratch, and
+    # the memory analysis below (an ahead-of-time compile of the same program) loads it.
+    jax.config.update("jax_compilation_cache_dir", tempfile.mkdtemp(prefix="jf-bench-xla-"))
 
     from jaxflick import sweep as sw
 
@@ -57,11 +63,16 @@ def _worker(n_geo: int, repeat: int) -> dict:
     cols, _ = sw._complete(q, pts)
     inputs = q.prepare(cols, opts)
     prog = sw._program(q, json.dumps(opts, sort_keys=True), mesh)
-    mem = prog.lower(inputs).compile().memory_analysis()
-    mem_b = {
-        k: int(getattr(mem, f"{k}_size_in_bytes", 0) or 0)
-        for k in ("argument", "output", "temp", "generated_code")
-    }
+    t0 = time.perf_counter()
+    try:
+        mem = prog.lower(inputs).compile().memory_analysis()
+        mem_b = {
+            k: int(getattr(mem, f"{k}_size_in_bytes", 0) or 0)
+            for k in ("argument", "output", "temp", "generated_code")
+        }
+    except Exception as err:  # memory analysis is backend-dependent
+        mem_b = {"argument": -1, "output": -1, "temp": -1, "error": repr(err)}
+    t_mem = time.perf_counter() - t0
     return {
         "devices": len(jax.devices()),
         "points": pts.n,
@@ -71,6 +82,7 @@ def _worker(n_geo: int, repeat: int) -> dict:
         "k_h_star": res.values["k_h_star"].tolist(),
         "failed": int((~res.ok).sum()),
         "memory": mem_b,
+        "memory_analysis_s": t_mem,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     }
 

@@ -310,6 +310,7 @@ class Quantity:
       so that importing this module stays light); `finish(table, given, values) -> dict`: optional
       host-side extra output columns from the complete table, the names the user gave and
       the outputs.
+    - `choices`: option name -> allowed values (checked before computing).
     - `needs_stiffness`: the quantity uses k_H (given, or EI / (|M_M| L_H) from `hook_ei`,
       `hook_length`, `motor_torque`, Table I where missing); False: only when given.
     """
@@ -326,6 +327,7 @@ class Quantity:
     main: str = ""
     finish: Callable | None = None
     needs_stiffness: bool = False
+    choices: Mapping = dataclasses.field(default_factory=dict)
 
 
 QUANTITIES: dict[str, Quantity] = {}
@@ -549,6 +551,7 @@ register(
         reasons=("ok", "non-finite end angles (raise n_steps)"),
         main="theta",
         needs_stiffness=True,
+        choices={"solver": ("rk4", "diffrax_rk4", "tsit5")},
     )
 )
 register(
@@ -580,6 +583,11 @@ register(
         reasons=_kh_star_reasons,
         main="k_h_star",
         finish=_finish_kh_star,
+        choices={
+            "body_model": ("stokeslet", "spheroid"),
+            "flagellum_model": ("stokeslet", "rft"),
+            "hook_model": ("ours", "paper", "tangent", "exact"),
+        },
     )
 )
 register(
@@ -605,17 +613,9 @@ register(
         compute=_compute_loads,
         reasons=("ok", "non-finite loads"),
         main="F_x",
+        choices={"model": ("stokes", "rft"), "coefficients": ("gray-hancock", "lighthill")},
     )
 )
-
-_CHOICES = {
-    ("kh_star", "body_model"): ("stokeslet", "spheroid"),
-    ("kh_star", "flagellum_model"): ("stokeslet", "rft"),
-    ("kh_star", "hook_model"): ("ours", "paper", "tangent", "exact"),
-    ("hook_loads", "model"): ("stokes", "rft"),
-    ("hook_loads", "coefficients"): ("gray-hancock", "lighthill"),
-    ("end_angles", "solver"): ("rk4", "diffrax_rk4", "tsit5"),
-}
 
 
 def _get(quantity) -> Quantity:
@@ -636,8 +636,8 @@ def _options(q: Quantity, options) -> dict:
             f"options {unknown} are not options of quantity {q.name!r}; valid: {sorted(q.options)}"
         )
     out = {**q.options, **options}
-    for (name, key), choices in _CHOICES.items():
-        if name == q.name and out[key] not in choices:
+    for key, choices in q.choices.items():
+        if out[key] not in choices:
             raise ValueError(f"options[{key!r}] = {out[key]!r} is invalid: one of {choices}")
     out = {k: (list(v) if isinstance(v, tuple) else v) for k, v in out.items()}
     json.dumps(out)  # options must be JSON values (they key the chunk files)

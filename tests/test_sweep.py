@@ -337,3 +337,18 @@ def test_two_processes_match_one_device(tmp_path):
     got = np.array([[float(r["theta_rad"]), float(r["phi_rad"])] for r in rows])
     ref = _run_on_devices(1, tmp_path / "d1")
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+def test_hook_loads_stokes_matches_direct():
+    """The Stokeslet path (host loop in `prepare`) at a coarse resolution vs direct calls."""
+    from jaxflick import stokes
+
+    res_kw = {"n_body": 200, "n_rings": 60, "n_per_ring": 4}
+    pts = sw.table({"body_length": [2.8e-6, 3.6e-6], "speed": [60e-6, 80e-6]})
+    res = sw.sweep("hook_loads", pts, options=res_kw, progress=False)
+    for i in range(2):
+        body = CellBody(length=pts.columns["body_length"][i], width=1.2e-6)
+        ref = stokes.loads_at_speed(body, Flagellum(), Fluid(), pts.columns["speed"][i], **res_kw)
+        np.testing.assert_allclose(res.values["F_x"][i], ref["F_x"], rtol=1e-12)
+        np.testing.assert_allclose(res.values["M_x"][i], ref["M_x"], rtol=1e-12)
