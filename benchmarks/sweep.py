@@ -9,7 +9,7 @@ spheroid + resistive-force matrices, tangent hook, the package's default scan an
 32 points in one chunk. Per process: the first call (compile + run), then the best of
 `--repeat` warm calls (run only; the compiled program is reused); compile = first - warm.
 Memory per chunk: XLA's memory analysis of the compiled chunk program (arguments, outputs,
-temporaries, as XLA reports them for the sharded program) and the process's peak RSS.
+temporaries of the partitioned program, i.e. per device) and the process's peak RSS.
 Results of the two runs are compared point by point. --quick: 8 geometries, one warm repeat.
 """
 
@@ -143,7 +143,7 @@ def main(argv=None):
         "its own process, run one after the other.",
         "",
         "| devices | first call, compile + run (s) | warm run (s) | compile (s) | "
-        "XLA memory per chunk: arguments / outputs / temporaries (kB) | peak RSS (MB) |",
+        "XLA memory per device for one chunk: arguments / outputs / temporaries (kB) | peak RSS (MB) |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for n, r in runs.items():
