@@ -143,7 +143,8 @@ def main(argv=None):
         "its own process, run one after the other.",
         "",
         "| devices | first call, compile + run (s) | warm run (s) | compile (s) | "
-        "XLA memory per device for one chunk: arguments / outputs / temporaries (kB) | peak RSS (MB) |",
+        "XLA memory per device for one chunk: arguments / outputs / temporaries (kB) | "
+        "peak RSS (MB) |",
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for n, r in runs.items():
