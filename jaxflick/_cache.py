@@ -44,6 +44,8 @@ __all__ = [
     "enable_compilation_cache",
     "entry_path",
     "key_hash",
+    "read_entry",
+    "write_entry",
 ]
 
 _PACKAGE = Path(__file__).resolve().parent
@@ -158,6 +160,31 @@ def _read(path: Path, text: str) -> dict[str, np.ndarray] | None:
     return arrays
 
 
+def _write(path: Path, text: str, arrays: dict[str, np.ndarray]) -> None:
+    """Write an entry atomically (temporary file, then rename). **Raises:** `OSError`."""
+    tmp = path.with_name(f"{path.stem}.{os.getpid()}.tmp.npz")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        stamp = {"__key__": np.asarray(text), "__checksum__": np.asarray(_checksum(arrays))}
+        np.savez(tmp, **stamp, **arrays)
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_entry(path, key: dict) -> dict[str, np.ndarray] | None:
+    """The arrays of the entry file `path` if it holds exactly `key` (include a code hash in
+    `key` yourself) and its checksum matches; None when missing, stale or corrupt (warned)."""
+    return _read(Path(path), _canonical(key))
+
+
+def write_entry(path, key: dict, arrays: dict[str, np.ndarray]) -> None:
+    """Write `arrays` under `key` to `path` atomically. **Raises:** `OSError` naming the file."""
+    _write(Path(path), _canonical(key), {k: np.asarray(v) for k, v in arrays.items()})
+
+
 def cached_arrays(
     name: str,
     key: dict,
@@ -186,15 +213,9 @@ def cached_arrays(
     if arrays is not None:
         return arrays
     arrays = {k: np.asarray(v) for k, v in compute().items()}
-    tmp = path.with_suffix(".tmp.npz")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        stamp = {"__key__": np.asarray(text), "__checksum__": np.asarray(_checksum(arrays))}
-        np.savez(tmp, **stamp, **arrays)
-        os.replace(tmp, path)
+        _write(path, text, arrays)
     except OSError as err:
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
         warnings.warn(f"cache entry {path} not written ({err}); result kept", stacklevel=2)
     return arrays
 
@@ -268,7 +289,7 @@ def cache_clear(
     directory = Path(directory) if directory is not None else cache_dir()
     removed = 0
     if directory.exists():
-        leftovers = [p for p in directory.glob("*.tmp.npz") if _ENTRY.match(p.name[:-8] + ".npz")]
+        leftovers = list(directory.glob("*-[0-9a-f]*.tmp.npz"))
         for p in _entries(directory) + sorted(leftovers):
             if not stale_only or p.name.endswith(".tmp.npz") or _is_stale(p):
                 p.unlink(missing_ok=True)

@@ -16,6 +16,7 @@ _COMMANDS = (
     "jaxflick.commands.flex",
     "jaxflick.commands.flick",
     "jaxflick.commands.cache",
+    "jaxflick.commands.sweep",
 )
 
 
