@@ -20,7 +20,7 @@ def test_exact_grid_high_resolution():
     assert err < 1e-12
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_rk4_order_of_the_phi_limit():
     """The forward sensitivity (phi at m = 0) also converges at order 4 +- 0.15."""
     k = 0.2

@@ -152,7 +152,7 @@ def test_stiff_rod_rotates_rigidly_with_rigid_resistance(helix10, coupling):
     assert float(FT[0]) > 0
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_implicit_matches_explicit_euler(helix10, coupling):
     """ROS2 vs forward Euler, dt = 4e-9 s (stability limit 2/|lambda_max| ~ 6.4e-9 s for N =
     10), over 1e-4 s (1/100 revolution)."""

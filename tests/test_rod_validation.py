@@ -172,7 +172,7 @@ def _frame_angle_z(q):
     return np.arctan2(d3[:, 1], d3[:, 0])
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 @pytest.mark.parametrize("shear_factor", [1.0, 100.0])
 def test_bending_relaxation_rate_matches_linear_theory(shear_factor):
     """Straight free rod, perturbation w = A0 sin(k s) exp(-(s - L/2)^2 / (2 sigma^2)), coupling
@@ -228,7 +228,7 @@ def test_bending_relaxation_rate_matches_linear_theory(shear_factor):
     assert shape_err < 0.02
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_gradient_of_endpoint_displacement_wrt_EI():
     rod = R.helix_rod(FL, 6)
     cp = R.CentrelineCoupling(viscosity=MU, eps=EPS)

@@ -143,7 +143,7 @@ def test_critical_kh(sw, crit):
     assert float(crit.bracket[0]) < k < float(crit.bracket[1])
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_critical_kh_implicit_derivative_vs_fd(sw, crit):
     """d k*/d s for R_c -> s R_c by implicit differentiation (jvp through both root finds)
     against central finite differences of critical_kh."""
@@ -201,7 +201,7 @@ def test_geometry_sensitivities_vs_fd():
         np.testing.assert_allclose(sens[n], fd, rtol=1e-3, atol=1e-5)
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_kh_star_vs_flagellum_discretization_and_regularization():
     """How k_H* moves with the Stokeslet flagellum's points per ring and eps (our hook).
 

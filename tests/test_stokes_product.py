@@ -54,7 +54,7 @@ def test_loads_cli_and_stage(tmp_path, capsys):
     print("stage summary:", {k: v for k, v in res.items() if k != "R_flagellum"})
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_sphere_convergence_fine():
     """Longer sphere series (N to 3200) for the convergence order at eps = 0.35 h."""
     from helpers import convergence_order

@@ -105,7 +105,7 @@ def test_table1_mean_swimmer():
     assert 1.0 < rep["F_ratio_gh"] < 2.0 and 1.5 < rep["M_ratio_gh"] < 3.5
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_loads_gradient_vs_finite_difference():
     """d(F_x, M_x) / d(body length, helix radius) of the free swimmer at fixed speed vs FD."""
     import jax
@@ -127,7 +127,7 @@ def test_loads_gradient_vs_finite_difference():
     np.testing.assert_allclose(gr, fr, rtol=1e-4)
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_table1_swimmer_resolution():
     """Loads at 70 um/s change < 1% from the default resolution to finer body / tube meshes."""
     base = mean_swimmer_report(cache=False)
