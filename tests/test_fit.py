@@ -90,13 +90,13 @@ def test_gradient_flows_through_a_callable_kh_star_of_fitted_parameters():
     for k in range(3):
         v = jnp.asarray(np.random.default_rng(20 + k).normal(size=4))
         assert float(g @ v) == pytest.approx(float(fd_jvp(f, theta, v)), rel=1e-6, abs=1e-8)
-    res = fit.fit_stiffness(data, **kw, prior=fit.Prior(extra_sd=0.5))
+    res = fit.fit_stiffness(data, profile=False, **kw, prior=fit.Prior(extra_sd=0.5))
     assert res.converged and res.names == ("EI_u", "EI_w", "sharpness", "extra[0]")
 
 
 def test_laplace_hessian_matches_finite_differences_of_the_gradient():
     data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
-    res = fit.fit_stiffness(data, kh_star=ks)
+    res = fit.fit_stiffness(data, profile=False, kh_star=ks)
     grad = jax.grad(lambda t: fit.negative_log_posterior(t, data, kh_star=ks))
     h_fd = np.stack([fd_jvp(grad, res.theta, e) for e in np.eye(3)])
     cov_fd = np.linalg.inv(0.5 * (h_fd + h_fd.T))
@@ -110,7 +110,7 @@ def test_recovers_two_known_stiffnesses_from_noisy_labels():
     beta = 5. Tolerance: each fitted value within 3 Laplace sd and 20 % of the truth."""
     true = {"EI_u": 3.6e-26, "EI_w": 2.2e-25, "sharpness": 5.0}
     data, ks, _ = _problem(400, 5, true["EI_u"], true["EI_w"], beta=5.0)
-    res = fit.fit_stiffness(data, kh_star=ks, n_bootstrap=40, seed=1)
+    res = fit.fit_stiffness(data, profile=False, kh_star=ks, n_bootstrap=40, seed=1)
     for name, t in true.items():
         v, sd = res.get(name), res.laplace_sd(name)
         print(
@@ -127,7 +127,7 @@ def test_recovers_two_known_stiffnesses_from_noisy_labels():
 
 def test_recovers_a_single_stiffness_with_the_euler_criterion():
     data, _, _ = _problem(400, 6, 2.5e-26, 2.5e-26, beta=5.0, criterion="euler")
-    res = fit.fit_stiffness(data, criterion="euler", stiffness="single")
+    res = fit.fit_stiffness(data, profile=False, criterion="euler", stiffness="single")
     v, sd = res.get("EI"), res.laplace_sd("EI")
     print(f"recovery euler EI: fitted {v:.4g} +- {sd:.2g}; true 2.5e-26")
     assert abs(v - 2.5e-26) < 3 * sd and abs(v / 2.5e-26 - 1) < 0.15
@@ -137,9 +137,9 @@ def test_separable_labels_sharpness_set_by_prior_and_value_inside_label_interval
     """Exact labels: the MLE sharpness diverges; with the weak prior it stays finite and grows
     as the prior on it is widened, while EI stays inside the label-consistent interval."""
     data, ks, _ = _problem(400, 7, 8e-26, 8e-26)  # one stiffness decides every label
-    narrow = fit.fit_stiffness(data, kh_star=ks, stiffness="single")
+    narrow = fit.fit_stiffness(data, profile=False, kh_star=ks, stiffness="single")
     wide = fit.fit_stiffness(
-        data, kh_star=ks, stiffness="single", prior=fit.Prior(log_sharpness_sd=3.0)
+        data, kh_star=ks, stiffness="single", prior=fit.Prior(log_sharpness_sd=3.0), profile=False
     )
     ((name, (lo, hi)),) = narrow.label_interval
     assert name == "EI" and 0 < lo < 8e-26 < hi
@@ -167,7 +167,8 @@ def test_phase_labels_give_one_sided_bounds_and_say_so():
     assert s["synthetic"] is True  # fed by the synthetic run table
     assert "upper bound only" in s["parameters"]["EI_u"]["label_bound"]
     assert "lower bound only" in s["parameters"]["EI_w"]["label_bound"]
-    assert s["parameters"]["EI_u"]["measured"]["synthetic"] is True
+    assert s["parameters"]["EI_u"]["kind"] == "upper bound"
+    assert s["parameters"]["EI_w"]["kind"] == "lower bound"
     assert "SYNTHETIC" in res.table()
 
 
@@ -199,9 +200,22 @@ def test_euler_string_and_callable_agree():
         assert float(a) == pytest.approx(float(b), rel=1e-12)
 
 
+def test_mislabel_rate_enters_the_likelihood_as_a_floor():
+    """With a mislabel rate e the probability of either label is at least e: a run that the
+    criterion calls certainly stable but that flicked costs at most -log(e)."""
+    data, ks, _ = _problem(40, 13, 5e-26, 2e-25, beta=4.0)
+    theta = jnp.asarray([8.0, 8.0, math.log(50.0)])  # huge EI: every margin very negative
+    kw = dict(kh_star=ks, prior=fit.Prior(log10_ei_sd=1e6, log_sharpness_sd=1e6))
+    e = 0.05
+    nlp = float(fit.negative_log_posterior(theta, data, mislabel=e, **kw))
+    n1 = float(np.sum(np.asarray(data.unstable)))
+    expected = -(n1 * math.log(e) + (data.n - n1) * math.log(1 - e))
+    assert nlp == pytest.approx(expected, rel=1e-6)
+
+
 def test_fixed_sharpness_has_no_sharpness_parameter():
     data, ks, _ = _problem(40, 11, 5e-26, 2e-25, beta=4.0)
-    res = fit.fit_stiffness(data, kh_star=ks, sharpness=4.0)
+    res = fit.fit_stiffness(data, profile=False, kh_star=ks, sharpness=4.0)
     assert res.names == ("EI_u", "EI_w")
     assert res.covariance.shape == (2, 2)
 
@@ -216,9 +230,11 @@ def test_fixed_sharpness_has_no_sharpness_parameter():
         (dict(), "kh_star is required"),
         (dict(criterion="euler", sharpness=-1.0), "sharpness = -1.0 is invalid"),
         (dict(criterion="euler", n_bootstrap=-2), "n_bootstrap = -2 is invalid"),
+        (dict(criterion="euler", mislabel=0.5), "mislabel = 0.5 is invalid"),
     ],
 )
 def test_bad_options_are_value_errors(kwargs, match):
+    kwargs = dict(kwargs, profile=False)
     data, _, _ = _problem(10, 12, 5e-26, 2e-25)
     with pytest.raises(ValueError, match=match):
         fit.fit_stiffness(data, **kwargs)
@@ -262,14 +278,16 @@ def test_gradient_through_stability_kh_star_batch_matches_finite_differences():
     print(f"d objective / d extra: implicit {float(g[3]):.6g}, central difference {float(fd):.6g}")
     assert abs(float(g[3])) > 1e-4
     assert float(g[3]) == pytest.approx(float(fd), rel=1e-4)
-    res = fit.fit_stiffness(data, **kw, gradient="forward", prior=fit.Prior(extra_sd=0.3))
+    res = fit.fit_stiffness(
+        data, profile=False, **kw, gradient="forward", prior=fit.Prior(extra_sd=0.3)
+    )
     assert res.converged and float(res.hessian_min_eig) > 0
 
 
 def test_forward_mode_gradient_option_gives_the_same_fit():
     data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
-    a = fit.fit_stiffness(data, kh_star=ks)
-    b = fit.fit_stiffness(data, kh_star=ks, gradient="forward")
+    a = fit.fit_stiffness(data, profile=False, kh_star=ks)
+    b = fit.fit_stiffness(data, profile=False, kh_star=ks, gradient="forward")
     np.testing.assert_allclose(b.value, a.value, rtol=1e-6)
     np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-8)
     with pytest.raises(ValueError, match="gradient = 'sideways' is invalid"):

@@ -2,8 +2,6 @@
 
 import json
 
-import pytest
-
 from jaxflick import cli
 
 TABLE = """# source: hand-written test table (not real data)
@@ -38,13 +36,47 @@ def test_fit_command_prints_a_table_and_writes_json(tmp_path, capsys):
     assert rc == 0
     text = capsys.readouterr().out
     assert "euler criterion, two stiffness" in text
-    for name in ("EI_u", "EI_w", "sharpness", "laplace sd", "boot sd", "labels allow"):
+    for name in ("EI_u", "EI_w", "sharpness", "profile likelihood", "labels allow"):
         assert name in text
+    # the labels (pre-flick flicked, post-flick not) bound EI_u from above, EI_w from below
+    assert "upper bound only" in text and "lower bound only" in text
     assert "SYNTHETIC" not in text  # a real table is not labelled synthetic
     fits = json.loads(out.read_text())
     p = fits["euler/two"]["parameters"]
-    assert p["EI_u"]["value"] > 0 and p["EI_u"]["laplace_sd"] > 0
+    assert p["EI_u"]["kind"] == "upper bound" and p["EI_u"]["estimate"] is None
+    assert p["EI_u"]["interval_95"][1] > 0
     assert fits["euler/two"]["synthetic"] is False
+
+
+def test_fit_command_with_a_flick_column_and_both_criteria(tmp_path, capsys):
+    """End to end on a table in the schema with a flick column: both criteria, both bounds
+    or values, and the likelihood ratio of the criteria with its standard error."""
+    rows = [TABLE.splitlines()[1] + ",flick"]
+    speeds = [20, 30, 40, 50, 60, 70, 80, 90]
+    for i, u in enumerate(speeds):
+        for phase in ("pre-flick", "post-flick"):
+            flick = "yes" if u > (45 if phase == "pre-flick" else 75) else "no"
+            rows.append(f"{phase[:3]}{i},{phase},3.2,1.2,{u + i % 3},{flick}")
+    path = tmp_path / "runs.csv"
+    path.write_text("\n".join(rows) + "\n")
+    rc = cli.main(
+        [
+            "fit",
+            str(path),
+            "--loads",
+            "rft",
+            "--stiffness",
+            "two",
+            "--json",
+            str(tmp_path / "f.json"),
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "16 runs (8 pre-flick, 7 ending in a flick)" in text
+    assert "log likelihood ratio dynamic/Euler" in text
+    fits = json.loads((tmp_path / "f.json").read_text())
+    assert "dynamic_vs_euler/two" in fits
 
 
 def test_fit_command_errors_name_the_file_row_and_column(tmp_path, capsys):
@@ -70,7 +102,27 @@ def test_help_texts_are_complete():
                 assert action.help, (name, action.dest)
 
 
-@pytest.mark.parametrize("argv", [["synth", "--check"]])
-def test_synth_check_passes_for_the_shipped_file(argv, capsys):
+def test_synth_writes_a_table_with_its_truth(tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    argv = [
+        "synth",
+        "--ei-u",
+        "8e-27",
+        "--ei-w",
+        "2e-26",
+        "--criterion",
+        "euler",
+        "--noise",
+        "0.1",
+        "--n-runs",
+        "12",
+        "--seed",
+        "4",
+        "--out",
+        str(out),
+    ]
     assert cli.main(argv) == 0
-    assert "identical" in capsys.readouterr().out
+    assert "12 SYNTHETIC runs" in capsys.readouterr().out
+    text = out.read_text()
+    assert "# truth.criterion: euler" in text and "# truth.EI_w: 2e-26" in text
+    assert "# generator.noise: 0.1" in text and "# synthetic: true" in text

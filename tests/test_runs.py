@@ -146,16 +146,20 @@ def test_runs_module_is_vmappable_and_batches_cell_bodies():
     assert jnp.asarray(sub.pre_flick).tolist() == [False, True]
 
 
-def test_synthetic_generator_follows_table_one_and_says_synthetic():
+def test_synthetic_generator_follows_its_documented_distributions():
     r = runs.synthetic_runs(seed=7, n_pre=200, n_post=200)
-    assert r.synthetic and "SYNTHETIC" in r.source
+    assert r.synthetic and "SYNTHETIC" in r.source and r.flick is None
     length, width, speed = (np.asarray(x) * 1e6 for x in (r.body_length, r.body_width, r.speed))
     # Table I: 3.2 +- 0.5 and 1.2 +- 0.1 um (truncated at 2 sd: sd shrinks to 0.88 sd)
     assert abs(length.mean() - 3.2) < 4 * 0.5 / np.sqrt(400)
     assert abs(width.mean() - 1.2) < 4 * 0.1 / np.sqrt(400)
     assert 0.8 * 0.5 < length.std() < 0.95 * 0.5
     assert np.all(np.abs(length - 3.2) <= 1.0 + 1e-4) and np.all(np.abs(width - 1.2) <= 0.2 + 1e-4)
-    assert speed.min() >= 25 and speed.max() <= 110
+    # speeds: log-normal, median 50 um/s, sd 0.5 of the log, truncated at 2 sd
+    log_u = np.log(speed)
+    assert abs(np.median(speed) - 50.0) < 0.15 * 50.0
+    assert 0.8 * 0.5 < log_u.std() < 0.95 * 0.5
+    assert np.all(np.abs(log_u - np.log(50.0)) <= 1.0 + 1e-4)
     assert np.sum(np.asarray(r.pre_flick)) == 200
     # deterministic for a seed, different for another
     again = runs.synthetic_runs(seed=7, n_pre=200, n_post=200)
@@ -164,26 +168,26 @@ def test_synthetic_generator_follows_table_one_and_says_synthetic():
     assert not np.array_equal(np.asarray(other.speed), np.asarray(r.speed))
 
 
-def test_shipped_csv_is_byte_for_byte_the_generator_output(tmp_path):
-    shipped = runs.synthetic_csv_path().read_bytes()
-    assert shipped == runs.synthetic_csv_text().encode()
-    # and through the writer, as `jaxflick synth` does
-    from jaxflick import cli
-
-    out = tmp_path / "regen.csv"
-    assert cli.main(["synth", "--out", str(out)]) == 0
-    assert out.read_bytes() == shipped
-    assert cli.main(["synth", "--check"]) == 0
-    text = shipped.decode()
+def test_shipped_csv_says_synthetic_and_keeps_its_truth_in_the_header():
+    text = runs.synthetic_csv_path().read_text()
     assert "# synthetic: true" in text and "NOT MEASUREMENTS" in text
+    assert "# truth.EI_u:" in text and "# truth.criterion:" in text
+    table = runs.load_synthetic_runs()
+    assert table.synthetic and table.flick is not None
+    assert runs.read_metadata(runs.synthetic_csv_path())["truth.criterion"] in ("dynamic", "euler")
 
 
-def test_shipped_csv_loads_equal_to_generator():
-    loaded = runs.load_synthetic_runs()
-    made = runs.synthetic_runs()
-    assert loaded.synthetic and loaded.run_id == made.run_id
-    for f in ("pre_flick", "body_length", "body_width", "speed"):
-        np.testing.assert_array_equal(np.asarray(getattr(loaded, f)), np.asarray(getattr(made, f)))
+def test_flick_column_loads_and_bad_values_name_the_cell(tmp_path):
+    path = _write(tmp_path, [HEADER + ",flick", GOOD[0] + ",no", GOOD[1] + ",Yes"])
+    r = runs.load_runs(path)
+    assert r.flick.tolist() == [False, True] and r.flicked.tolist() == [False, True]
+    plain = runs.load_runs(_write(tmp_path, [HEADER] + GOOD, name="plain.csv"))
+    assert plain.flick is None and plain.flicked.tolist() == [True, False]
+    bad = _write(tmp_path, [HEADER + ",flick", GOOD[0] + ",maybe"], name="bad.csv")
+    with pytest.raises(ValueError, match=r"bad.csv, row 1 \(line 2\), column 'flick': flick"):
+        runs.load_runs(bad)
+    runs.write_runs_csv(r, tmp_path / "rt.csv")
+    assert runs.load_runs(tmp_path / "rt.csv").flick.tolist() == [False, True]
 
 
 def test_write_then_load_round_trips(tmp_path):

@@ -14,4 +14,5 @@ from ._hydro import fig1_mean as fig1_mean
 from ._rod import fig4 as fig4
 from ._runs import fig1_runs as fig1_runs
 from ._runs import fig5_runs as fig5_runs
+from ._runs import fig_fit_recovery as fig_fit_recovery
 from ._stability import fig3 as fig3

@@ -1,212 +1,223 @@
-"""Stage "runs": per-run hook loads and k_H*, Figs 1 and 5, stiffness fits (paper §I.A, §III.C).
+"""Stage "runs": the Table I cell against the static and dynamic thresholds, Figs 1 and 5 for
+a run table, and a pipeline demonstration on synthetic data (paper §I.A, §III.C).
 
-Fed by the SYNTHETIC stand-in run table (`jaxflick/data/synthetic_runs.csv`; the per-run data
-of Son et al. 2013 are not available): every summary entry carries `"synthetic": true` and the
-figures say so. Nothing here is a measurement; the paper's statements about its runs are
-compared as targets only.
+Computed without any run table: where the Table I cell (Stokeslet loads, EI_u, its own k_H*)
+reaches the Euler line and k_H = k_H*, in speed and in torque.
+
+The per-run data of Son et al. (2013, Table S1) are not available, so Figs 1 and 5 are drawn
+through the real-table code path from the shipped SYNTHETIC table and titled as a synthetic
+example, and the fits are a pipeline demonstration: fitted values or bounds against the
+table's known truth (read from its header, never by the fit), the likelihood ratio of the two
+criteria, and a recovery study (coverage, bias). None of them is compared with the paper.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from .. import fit, runs
-from ..params import EI_EULER_SON, EI_UNWOUND, EI_UNWOUND_SD, EI_WOUND, EI_WOUND_SD
-from ..plots._runs import fig1_runs, fig5_runs
+from ..params import EI_EULER_SON, EI_UNWOUND, EI_WOUND, CellBody
+from ..plots import fig1_runs, fig5_runs, fig_fit_recovery
+from .hydrodynamics import TYPICAL_SPEED
 
 L_H = 100e-9
 
-# (runs per phase or None for all, Stokeslet keywords, critical_kh keywords, bootstrap refits)
-_QUICK = dict(
-    n_per_phase=1, stokes={"n_body": 150}, kstar={"n_scan": 4, "n_steps": 16}, n_bootstrap=0
-)
-_FULL = dict(n_per_phase=None, stokes={}, kstar={}, n_bootstrap=200)
+# (Stokeslet runs per phase or None for all, Stokeslet keywords, recovery tables per criterion)
+_QUICK = dict(n_stokes=1, stokes={"n_body": 150}, n_tables=4)
+_FULL = dict(n_stokes=None, stokes={}, n_tables=40)
+RECOVERY = dict(n_runs=60, load_error=0.15, noise=0.0)
+# truths log-uniform over a decade around where each criterion's thresholds lie for these runs
+RECOVERY_RANGES = {"dynamic": (1e-26, 1e-25), "euler": (3e-27, 3e-26)}
 
 
-def _select(table: runs.Runs, n_per_phase):
+class RunsStage(NamedTuple):
+    """What `compute` returns.
+
+    **Attributes:** `cell`: `fit.ThresholdSpeeds` of the Table I cell; `cell_kh_star`: its
+    k_H*; `runs`: the table; `stokes`, `rft`: `fit.HookLoads` (Stokeslet loads of the runs
+    in `stokes_runs`); `stokes_runs`: the runs with Stokeslet loads; `kh_star`: (n,);
+    `fits`: name -> `fit.StiffnessFit` on the 1D loads; `comparison`:
+    `fit.CriterionComparison` (dynamic vs euler); `truth`: the table's truth or None;
+    `recovery`: criterion -> `fit.RecoveryStudy` (synthetic tables only).
+    """
+
+    cell: fit.ThresholdSpeeds
+    cell_kh_star: float
+    runs: runs.Runs
+    stokes: fit.HookLoads
+    rft: fit.HookLoads
+    stokes_runs: runs.Runs
+    kh_star: np.ndarray
+    fits: dict
+    comparison: fit.CriterionComparison
+    truth: dict | None
+    recovery: dict
+
+
+def _first(table: runs.Runs, n_per_phase) -> list[int]:
     if n_per_phase is None:
-        return table
+        return list(range(table.n))
     pre = np.flatnonzero(np.asarray(table.pre_flick))[:n_per_phase]
     post = np.flatnonzero(~np.asarray(table.pre_flick))[:n_per_phase]
-    return table.take(list(pre) + list(post))
+    return [int(i) for i in pre] + [int(i) for i in post]
 
 
-def _cmp(ours, paper, note, unit=""):
-    out = {"ours": ours, "paper": paper, "note": note, "synthetic": True}
-    if unit:
-        out["unit"] = unit
-    return out
+def table_one_cell(stokes_kwargs=None, kh_kwargs=None):
+    """`fit.threshold_speeds` of the Table I cell at the typical speed, with EI_u, and its k_H*."""
+    body = CellBody()
+    cell = runs.Runs(
+        run_id=("table-I",),
+        pre_flick=[True],
+        body_length=[float(body.length)],
+        body_width=[float(body.width)],
+        speed=[TYPICAL_SPEED],
+    )
+    ld = fit.hook_loads(cell, model="stokes", stokes_kwargs=stokes_kwargs)
+    ks = float(fit.run_kh_star(cell, **(kh_kwargs or {}))[0])
+    out = fit.threshold_speeds(ld.F_x[0], ld.M_x[0], TYPICAL_SPEED, ks, EI_UNWOUND, L_H)
+    return out, ks
 
 
-def compute(quick: bool, *, table: runs.Runs | None = None, progress: bool = True) -> dict:
-    """Every per-run quantity and fit of the stage, as arrays and `StiffnessFit`s (no files).
+def compute(quick: bool, *, table: runs.Runs | None = None, progress: bool = True) -> RunsStage:
+    """Every quantity of the stage (no files).
 
-    **Arguments:** `quick` (small sizes); `table` (default: the shipped synthetic runs);
-    `progress` (tqdm bars).
-
-    **Returns:** dict with `runs`, `stokes` and `rft` loads, `kh_star`, `classes`
-    (`runs.classify` with the Stokeslet loads, EI_u / EI_w), `classes_rft`, and `fits`
-    (name -> `StiffnessFit`).
+    **Arguments:** `quick` (small sizes); `table` (default: the shipped synthetic table;
+    a real table skips the truth and the recovery study); `progress` (tqdm bars).
     """
     cfg = _QUICK if quick else _FULL
-    table = runs.load_synthetic_runs() if table is None else table
-    table = _select(table, cfg["n_per_phase"])
-    rft_loads = runs.hook_loads(table, model="rft")
-    st_loads = runs.hook_loads(
-        table, model="stokes", stokes_kwargs=cfg["stokes"], progress=progress
-    )
-    ks = runs.critical_kh(table, **cfg["kstar"])
-    classes = runs.classify(
-        table, st_loads["M_x"], st_loads["F_x"], ks, ei_pre=EI_UNWOUND, ei_post=EI_WOUND
-    )
-    classes_rft = runs.classify(
-        table,
-        rft_loads["M_x"],
-        rft_loads["F_x"],
-        ks,
-        ei_pre=EI_UNWOUND,
-        ei_post=EI_WOUND,
-        euler_ei=EI_EULER_SON,
-    )
-    data_st = fit.FitData.from_runs(table, np.abs(st_loads["M_x"]), st_loads["F_x"])
-    data_rft = fit.FitData.from_runs(table, np.abs(rft_loads["M_x"]), rft_loads["F_x"])
-    nb = cfg["n_bootstrap"]
-    fits = {}
-    jobs = [
-        ("dynamic_two", data_st, dict(criterion="dynamic", kh_star=ks, stiffness="two")),
-        ("dynamic_single", data_st, dict(criterion="dynamic", kh_star=ks, stiffness="single")),
-        ("euler_two", data_st, dict(criterion="euler", stiffness="two")),
-        ("euler_single", data_st, dict(criterion="euler", stiffness="single")),
-        ("euler_two_rft", data_rft, dict(criterion="euler", stiffness="two")),
-    ]
-    from tqdm.auto import tqdm
-
-    for name, data, kw in tqdm(jobs, desc="stiffness fits", unit="fit", disable=not progress):
-        fits[name] = fit.fit_stiffness(data, n_bootstrap=nb, seed=1, **kw)
-    return {
-        "runs": table,
-        "stokes": st_loads,
-        "rft": rft_loads,
-        "kh_star": ks,
-        "classes": classes,
-        "classes_rft": classes_rft,
-        "fits": fits,
+    kh_cell = fit.KH_SETTINGS if quick else {}
+    cell, cell_ks = table_one_cell(cfg["stokes"], kh_cell)
+    shipped = table is None
+    table = runs.load_synthetic_runs() if shipped else table
+    truth = fit.read_truth(runs.synthetic_csv_path()) if shipped else None
+    rft = fit.hook_loads(table, model="rft")
+    st_runs = table.take(_first(table, cfg["n_stokes"]))
+    st = fit.hook_loads(st_runs, model="stokes", stokes_kwargs=cfg["stokes"], progress=progress)
+    ks = np.asarray(fit.run_kh_star(table, **fit.KH_SETTINGS))
+    data = fit.FitData.from_runs(table, np.abs(rft.M_x), rft.F_x)
+    fits = {
+        "dynamic_two": fit.fit_stiffness(data, criterion="dynamic", kh_star=ks),
+        "euler_two": fit.fit_stiffness(data, criterion="euler"),
     }
+    comparison = fit.compare_criteria(fits["dynamic_two"], fits["euler_two"])
+    recovery = {}
+    if table.synthetic:
+        for crit, ei_range in RECOVERY_RANGES.items():
+            recovery[crit] = fit.recovery_study(
+                cfg["n_tables"],
+                criterion=crit,
+                ei_range=ei_range,
+                pool=table,
+                pool_kh_star=ks,
+                seed=7,
+                progress=progress,
+                **RECOVERY,
+            )
+    return RunsStage(cell, cell_ks, table, st, rft, st_runs, ks, fits, comparison, truth, recovery)
 
 
-def euler_line_inv_kh(force, torque, pre_flick, ei=EI_UNWOUND):
-    """The Euler criterion in Fig 5's axes: 1/k_H = 2 pi sqrt(1 - <F/F_cr>), pre-flick mean."""
-    pre = np.asarray(pre_flick)
-    f_over = np.asarray(force)[pre] / (math.pi**2 * ei / L_H**2)
-    return 2 * math.pi * math.sqrt(max(1.0 - float(np.mean(f_over)), 0.0))
+def _fin(x):
+    return float(x) if math.isfinite(x) else None
+
+
+def _recovery_summary(st: fit.RecoveryStudy) -> dict:
+    n = st.kind.size
+    return {
+        "settings": st.settings,
+        "n_intervals": int(n),
+        "n_values": int(np.sum(st.kind == "value")),
+        "coverage_68": {"ours": st.coverage_68, "nominal": 0.68, "note": "all intervals"},
+        "coverage_95": {"ours": st.coverage_95, "nominal": 0.95, "note": "all intervals"},
+        "coverage_value_68": _fin(st.coverage_value_68),
+        "coverage_value_95": _fin(st.coverage_value_95),
+        "bias_log10": {"ours": _fin(st.bias_log10), "nominal": 0.0, "note": "mean log10 ratio"},
+        "rmse_log10": _fin(st.rmse_log10),
+    }
 
 
 def run(out: Path, quick: bool) -> dict:
-    """Write fig1.png and fig5.png into `out`; return the stage's summary entries."""
+    """Write fig1.png, fig5.png (and fig_fit_recovery.png) into `out`; return the summary."""
     out = Path(out)
     res = compute(quick)
-    table, st, rf, ks = res["runs"], res["stokes"], res["rft"], res["kh_star"]
-    c, crf = res["classes"], res["classes_rft"]
-    fig1_runs(table, st, rf).savefig(out / "fig1.png", dpi=150)
-    fig5_runs(
-        table,
-        c["inv_kh"],
-        c["inv_kh_star"],
-        euler_inv_kh=euler_line_inv_kh(st["F_x"], st["M_x"], table.pre_flick),
-    ).savefig(out / "fig5.png", dpi=150)
+    table, c = res.runs, res.cell
+    ei = dict(ei_pre=EI_UNWOUND, ei_post=EI_WOUND)
+    cls_rft = fit.classify(table, res.rft.M_x, res.rft.F_x, res.kh_star, **ei)
+    sub = _first(table, _QUICK["n_stokes"] if quick else None)
+    cls_st = fit.classify(res.stokes_runs, res.stokes.M_x, res.stokes.F_x, res.kh_star[sub], **ei)
+    cls_rft_sub = fit.RunClasses(*(np.asarray(a)[sub] for a in cls_rft))
+    fig1_runs(
+        res.stokes_runs,
+        cls_st,
+        cls_rft_sub,
+        dashed_ratio=EI_EULER_SON / EI_UNWOUND,
+        dashed_ei=EI_EULER_SON,
+    ).savefig(out / "fig1.png", dpi=150)
     pre = np.asarray(table.pre_flick)
-    f_st, m_st = np.asarray(st["F_x"]), np.abs(np.asarray(st["M_x"]))
-    f_rf, m_rf = np.asarray(rf["F_x"]), np.abs(np.asarray(rf["M_x"]))
-    mean_pre_rft_euler = float(
-        np.mean(f_rf[pre]) / (math.pi**2 * EI_EULER_SON / L_H**2)
-        + (np.mean(m_rf[pre]) / (2 * math.pi * EI_EULER_SON / L_H)) ** 2
+    line = float(fit.euler_inv_kh(min(float(np.mean(cls_rft.f_over_fcr[pre])), 0.999)))
+    fig5_runs(table, cls_rft.inv_kh, cls_rft.inv_kh_star, euler_inv_kh=line).savefig(
+        out / "fig5.png", dpi=150
     )
+    figures = ["fig1.png", "fig5.png"]
+    if res.recovery:
+        fig_fit_recovery(res.recovery).savefig(out / "fig_fit_recovery.png", dpi=150)
+        figures.append("fig_fit_recovery.png")
     summary = {
-        "synthetic": True,
-        "source": table.source,
-        "n_runs": {"pre_flick": c["n_pre"], "post_flick": c["n_post"]},
-        "note": "SYNTHETIC stand-in runs (not measurements): counts and fits below test the "
-        "pipeline, they do not reproduce Son et al.'s data",
-        "stokes_F_x_range_pN": _cmp(
-            [float(f_st.min() * 1e12), float(f_st.max() * 1e12)],
-            [0.4, 1.7],
-            "regularized Stokeslets, synthetic runs",
-        ),
-        "stokes_M_x_range_pN_nm": _cmp(
-            [float(m_st.min() * 1e21), float(m_st.max() * 1e21)],
-            [700.0, 2860.0],
-            "regularized Stokeslets",
-        ),
-        "rft_F_x_range_pN": _cmp(
-            [float(f_rf.min() * 1e12), float(f_rf.max() * 1e12)],
-            [0.3, 1.3],
-            "1D model, synthetic runs",
-        ),
-        "rft_M_x_range_pN_nm": _cmp(
-            [float(m_rf.min() * 1e21), float(m_rf.max() * 1e21)],
-            [300.0, 1200.0],
-            "1D model, synthetic runs",
-        ),
-        "stokes_over_rft_F_x": _cmp(
-            float(np.mean(f_st / f_rf)), 1.3, "mean per-run ratio (geometry-driven)"
-        ),
-        "stokes_over_rft_M_x": _cmp(
-            float(np.mean(m_st / m_rf)), 2.4, "mean per-run ratio (geometry-driven)"
-        ),
-        "kh_star_mean": _cmp(
-            float(np.mean(np.asarray(ks))),
-            0.552,
-            "mean k_H* over the runs' own bodies (paper: mean geometry)",
-        ),
-        "pre_flick_dynamically_unstable_fraction": _cmp(
-            c["pre_dynamically_unstable"] / c["n_pre"],
-            1.0,
-            "1/k_H > 1/k_H* with Stokeslet M_x and EI_u",
-        ),
-        "post_flick_dynamically_stable_fraction": _cmp(
-            c["post_dynamically_stable"] / c["n_post"], 1.0, "with EI_w"
-        ),
-        "pre_flick_beyond_euler_count": _cmp(
-            c["pre_beyond_euler"], 1, "Stokeslet loads, EI_u (paper: exactly one)"
-        ),
-        "post_flick_beyond_euler_count": _cmp(c["post_beyond_euler"], 0, "EI_w"),
-        "mean_pre_rft_euler_value_ei_1e-26": _cmp(
-            mean_pre_rft_euler,
-            1.0,
-            "F/F_cr + (M/M_cr)^2 of the mean pre-flick 1D point with EI = 1e-26 (paper: just "
-            "above 1)",
-        ),
-        "rft_pre_flick_beyond_euler_ei_1e-26_count": crf["pre_beyond_euler_other"],
-        "fits": {},
+        "figures": figures,
+        "table_one_cell": {
+            "note": "Table I cell, Stokeslet loads (loads linear in speed), EI_u = "
+            f"{EI_UNWOUND:.2g} N m^2, its own k_H*; computed without any run table",
+            "speed_um_s": c.speed * 1e6,
+            "kh_star": res.cell_kh_star,
+            "euler_value_at_speed": c.euler_value,
+            "inv_kh_at_speed": c.inv_kh,
+            "euler_speed_um_s": c.euler_speed * 1e6,
+            "euler_torque_pN_nm": c.euler_torque * 1e21,
+            "dynamic_speed_um_s": c.dynamic_speed * 1e6,
+            "dynamic_torque_pN_nm": c.dynamic_torque * 1e21,
+            "dynamic_over_euler_torque": {
+                "ours": c.torque_ratio,
+                "paper": "< 1",
+                "note": "hook torque at k_H = k_H* over the torque on the Euler line (same "
+                "cell, same EI_u): the dynamic instability comes first (paper §III.C)",
+            },
+        },
     }
-    # Son et al.'s reading: the EI at which the MEAN pre-flick 1D-model load sits on the Euler line
-    mean_point = fit.FitData(
-        torque=[float(np.mean(m_rf[pre]))],
-        force=[float(np.mean(f_rf[pre]))],
-        unstable=[1.0],
-        pre_flick=[True],
-    )
-    ei_mean = float(fit.threshold_stiffness(np.zeros(3), mean_point, criterion="euler")[0])
-    summary["son_mean_point_euler_EI_1d_loads"] = _cmp(
-        ei_mean,
-        EI_EULER_SON,
-        "EI putting the mean pre-flick 1D-model load on the Euler line (Son et al.: 1e-26)",
-        unit="N m^2",
-    )
-    son = res["fits"]["euler_two_rft"]
-    summary["son_static_fit_EI_u_1d_loads"] = _cmp(
-        son.get("EI_u"),
-        EI_EULER_SON,
-        "Euler criterion + 1D-model loads, as Son et al. (paper: EI ~ 1e-26 needed); "
-        + son.summary()["parameters"]["EI_u"].get("label_bound", ""),
-        unit="N m^2",
-    )
-    measured = {"EI_u": (EI_UNWOUND, EI_UNWOUND_SD), "EI_w": (EI_WOUND, EI_WOUND_SD)}
-    for name, f in res["fits"].items():
-        s = f.summary()
-        s["measured_reference"] = {k: {"value": v, "sd": sd} for k, (v, sd) in measured.items()}
-        summary["fits"][name] = s
+    demo = {
+        "synthetic": bool(table.synthetic),
+        "source": table.source,
+        "truth": res.truth,
+        "n_runs": table.n,
+        "n_flick": int(np.sum(table.flicked)),
+        "loads": "1D model (the generator's)",
+        "fits": {k: f.summary() for k, f in res.fits.items()},
+        "criteria": {
+            "log_likelihood_ratio_dynamic_over_euler": res.comparison.log_ratio,
+            "sd": res.comparison.sd,
+            "z": res.comparison.z,
+            "favoured": res.comparison.favoured,
+        },
+    }
+    if res.truth is not None:
+        for name in ("EI_u", "EI_w"):
+            p = res.fits[f"{res.truth['criterion']}_two"].interval(name)
+            t = res.truth[name]
+            demo[f"{name}_vs_truth"] = {
+                "ours": p.describe(),
+                "truth": t,
+                "kind": p.kind,
+                "contains_truth_95": bool(p.interval_95[0] <= t <= p.interval_95[1]),
+                "note": f"{res.truth['criterion']} criterion fitted, two stiffnesses",
+            }
+        demo["criterion_favoured"] = {
+            "ours": f"{res.comparison.favoured} (log LR {res.comparison.log_ratio:+.2f} +- "
+            f"{res.comparison.sd:.2f})",
+            "truth": res.truth["criterion"],
+            "note": "likelihood ratio dynamic vs Euler with its Vuong standard error",
+        }
+        demo["recovery"] = {k: _recovery_summary(v) for k, v in res.recovery.items()}
+    summary["demonstration"] = demo
     return summary
