@@ -2,6 +2,8 @@
 
 import json
 
+import pytest
+
 from jaxflick import cli
 
 TABLE = """# source: hand-written test table (not real data)
@@ -48,9 +50,7 @@ def test_fit_command_prints_a_table_and_writes_json(tmp_path, capsys):
     assert fits["euler/two"]["synthetic"] is False
 
 
-def test_fit_command_with_a_flick_column_and_both_criteria(tmp_path, capsys):
-    """End to end on a table in the schema with a flick column: both criteria, both bounds
-    or values, and the likelihood ratio of the criteria with its standard error."""
+def _flick_table(tmp_path):
     rows = [TABLE.splitlines()[1] + ",flick"]
     speeds = [20, 30, 40, 50, 60, 70, 80, 90]
     for i, u in enumerate(speeds):
@@ -59,6 +59,40 @@ def test_fit_command_with_a_flick_column_and_both_criteria(tmp_path, capsys):
             rows.append(f"{phase[:3]}{i},{phase},3.2,1.2,{u + i % 3},{flick}")
     path = tmp_path / "runs.csv"
     path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_fit_command_with_a_flick_column(tmp_path, capsys):
+    """End to end on a table in the schema with a flick column: flicks in both phases, so
+    both stiffnesses come out as values with intervals (Euler criterion: no k_H* needed)."""
+    path = _flick_table(tmp_path)
+    rc = cli.main(
+        [
+            "fit",
+            str(path),
+            "--loads",
+            "rft",
+            "--criterion",
+            "euler",
+            "--stiffness",
+            "two",
+            "--json",
+            str(tmp_path / "f.json"),
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "16 runs (8 pre-flick, 7 ending in a flick)" in text
+    fits = json.loads((tmp_path / "f.json").read_text())
+    for name in ("EI_u", "EI_w"):
+        p = fits["euler/two"]["parameters"][name]
+        assert p["kind"] == "value"
+        assert p["interval_95"][0] < p["estimate"] < p["interval_95"][1]
+
+
+@pytest.mark.slow
+def test_fit_command_with_both_criteria_prints_the_likelihood_ratio(tmp_path, capsys):
+    path = _flick_table(tmp_path)
     rc = cli.main(
         [
             "fit",
@@ -72,11 +106,8 @@ def test_fit_command_with_a_flick_column_and_both_criteria(tmp_path, capsys):
         ]
     )
     assert rc == 0
-    text = capsys.readouterr().out
-    assert "16 runs (8 pre-flick, 7 ending in a flick)" in text
-    assert "log likelihood ratio dynamic/Euler" in text
-    fits = json.loads((tmp_path / "f.json").read_text())
-    assert "dynamic_vs_euler/two" in fits
+    assert "log likelihood ratio dynamic/Euler" in capsys.readouterr().out
+    assert "dynamic_vs_euler/two" in json.loads((tmp_path / "f.json").read_text())
 
 
 def test_fit_command_errors_name_the_file_row_and_column(tmp_path, capsys):

@@ -80,7 +80,7 @@ def register(subparsers):
 def _main(args: argparse.Namespace) -> int:
     from .. import fit, runs
 
-    kw = dict(
+    given = dict(
         ei_u=args.ei_u,
         ei_w=args.ei_w,
         criterion=args.criterion,
@@ -90,6 +90,7 @@ def _main(args: argparse.Namespace) -> int:
         seed=args.seed,
         loads=args.loads,
     )
+    kw = {k: v for k, v in given.items() if v is not None}  # the others: fit.SHIPPED
     if args.check:
         text = fit.synthetic_csv_text()
         shipped = runs.synthetic_csv_path()
