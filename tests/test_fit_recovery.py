@@ -89,9 +89,26 @@ def test_phase_labels_give_bounds_not_values():
 
 
 def test_compare_criteria_favours_the_criterion_that_drew_the_labels():
-    for truth_crit, truth in (("dynamic", (2e-26, 5e-26)), ("euler", (7e-27, 1.5e-26))):
-        data, _, _, r, _ = _table(200, 6, *truth, truth_crit, load_error=0.05)
-        ks = kh_star_fixture(r.body_length, r.body_width)
+    """Loads with force and torque varied independently (so that the two criteria disagree
+    on some runs), 200 runs, sharp labels drawn by one criterion: the likelihood ratio
+    favours it, and its value and sd are the Vuong sums over runs."""
+    rng = np.random.default_rng(6)
+    r = runs.synthetic_runs(seed=6, n_pre=100, n_post=100)
+    ld = fit.HookLoads(rng.uniform(0.3e-12, 1.7e-12, r.n), rng.uniform(300e-21, 1300e-21, r.n))
+    ks = kh_star_fixture(r.body_length, r.body_width)
+    for truth_crit, truth in (("dynamic", (2e-26, 4e-26)), ("euler", (1e-26, 1.5e-26))):
+        flick, _ = fit.label_runs(
+            r,
+            ld,
+            ks,
+            ei_u=truth[0],
+            ei_w=truth[1],
+            criterion=truth_crit,
+            noise=0.0,
+            load_error=0.05,
+            rng=rng,
+        )
+        data = fit.FitData.from_runs(r, ld.M_x, ld.F_x, unstable=flick.astype(float))
         dyn = fit.fit_stiffness(data, criterion="dynamic", kh_star=ks, profile=False)
         eu = fit.fit_stiffness(data, criterion="euler", profile=False)
         c = fit.compare_criteria(dyn, eu)
@@ -165,7 +182,7 @@ def test_synthetic_table_writes_its_truth_out_of_the_fits_reach(tmp_path):
     np.testing.assert_array_equal(np.asarray(table.speed), np.asarray(st.runs.speed))
     with pytest.raises(ValueError, match="no '# truth"):
         fit.read_truth(runs.synthetic_csv_path().parent.parent.parent / "README.md")
-    with pytest.raises(ValueError, match="ei_u = 1e-20 is invalid"):
+    with pytest.raises(ValueError, match=r"ei_u = 1e-20 N m\^2 is invalid"):
         fit.synthetic_table(1e-20, 1e-26, criterion="euler")
 
 
