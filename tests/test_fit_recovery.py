@@ -89,12 +89,13 @@ def test_phase_labels_give_bounds_not_values():
 
 
 def test_compare_criteria_favours_the_criterion_that_drew_the_labels():
-    """Loads with force and torque varied independently (so that the two criteria disagree
-    on some runs), 200 runs, sharp labels drawn by one criterion: the likelihood ratio
-    favours it, and its value and sd are the Vuong sums over runs."""
+    """Loads with force and torque varied independently over wide ranges (so that the force
+    term of the Euler criterion matters: with the hook's own loads F/F_cr is small and the
+    two criteria nearly coincide), 300 runs, sharp labels drawn by one criterion: the
+    likelihood ratio favours it, and its value and sd are the Vuong sums over runs."""
     rng = np.random.default_rng(6)
-    r = runs.synthetic_runs(seed=6, n_pre=100, n_post=100)
-    ld = fit.HookLoads(rng.uniform(0.3e-12, 1.7e-12, r.n), rng.uniform(300e-21, 1300e-21, r.n))
+    r = runs.synthetic_runs(seed=6, n_pre=150, n_post=150)
+    ld = fit.HookLoads(rng.uniform(0.1e-12, 8e-12, r.n), rng.uniform(300e-21, 1300e-21, r.n))
     ks = kh_star_fixture(r.body_length, r.body_width)
     for truth_crit, truth in (("dynamic", (2e-26, 4e-26)), ("euler", (1e-26, 1.5e-26))):
         flick, _ = fit.label_runs(
