@@ -226,18 +226,19 @@ def test_shipped_csv_is_byte_for_byte_the_generator_output(tmp_path):
 
 @pytest.mark.slow
 def test_recovery_study_coverage_is_nominal():
-    """40 tables per criterion, truths log-uniform over a decade, 60 runs each (bodies from a
-    pool of 48 with their own Floquet k_H*): the 68 % and 95 % intervals contain the truth
-    within 10 points of nominal; the bias is below 0.05 decades."""
+    """60 tables per criterion (as benchmarks/fit_recovery.py), truths log-uniform over a
+    decade, 60 runs each (bodies from a pool of 48 with their own Floquet k_H*): the 68 % and
+    95 % intervals contain the truth within 10 points of nominal; the bias is below 0.05
+    decades."""
     pool = runs.synthetic_runs(0, 24, 24)
     ks = fit.run_kh_star(pool, **fit.KH_SETTINGS)
     for crit, rng in (("dynamic", (1e-26, 1e-25)), ("euler", (3e-27, 3e-26))):
         st = fit.recovery_study(
-            40, criterion=crit, ei_range=rng, pool=pool, pool_kh_star=ks, seed=11
+            60, criterion=crit, ei_range=rng, pool=pool, pool_kh_star=ks, seed=11
         )
         print(
             f"{crit}: coverage 68 % {st.coverage_68:.3f}, 95 % {st.coverage_95:.3f}, "
-            f"bias {st.bias_log10:+.4f} decades, values {int(np.sum(st.kind == 'value'))}/80"
+            f"bias {st.bias_log10:+.4f} decades, values {int(np.sum(st.kind == 'value'))}/120"
         )
         assert abs(st.coverage_68 - 0.68) <= 0.10 and abs(st.coverage_95 - 0.95) <= 0.10
         assert abs(st.bias_log10) < 0.05
