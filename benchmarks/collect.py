@@ -3,7 +3,7 @@
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ORDER = ("hook", "stokes", "swim", "rod", "flick", "sweep")
+ORDER = ("hook", "stokes", "swim", "rod", "flick", "sweep", "fit_recovery")
 
 HEADER = """# Benchmarks
 
