@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import fit, runs
+from .._io import save_figure
 from ..params import EI_EULER_SON, EI_UNWOUND, EI_WOUND, CellBody
 from ..plots import fig1_runs, fig5_runs, fig_fit_recovery
 from .hydrodynamics import TYPICAL_SPEED
@@ -149,21 +150,21 @@ def run(out: Path, quick: bool) -> dict:
     sub = _first(table, _QUICK["n_stokes"] if quick else None)
     cls_st = fit.classify(res.stokes_runs, res.stokes.M_x, res.stokes.F_x, res.kh_star[sub], **ei)
     cls_rft_sub = fit.RunClasses(*(np.asarray(a)[sub] for a in cls_rft))
-    fig1_runs(
+    fig1 = fig1_runs(
         res.stokes_runs,
         cls_st,
         cls_rft_sub,
         dashed_ratio=EI_EULER_SON / EI_UNWOUND,
         dashed_ei=EI_EULER_SON,
-    ).savefig(out / "fig1.png", dpi=150)
+    )
+    save_figure(fig1, out / "fig1.png", dpi=150)
     pre = np.asarray(table.pre_flick)
     line = float(fit.euler_inv_kh(min(float(np.mean(cls_rft.f_over_fcr[pre])), 0.999)))
-    fig5_runs(table, cls_rft.inv_kh, cls_rft.inv_kh_star, euler_inv_kh=line).savefig(
-        out / "fig5.png", dpi=150
-    )
+    fig5 = fig5_runs(table, cls_rft.inv_kh, cls_rft.inv_kh_star, euler_inv_kh=line)
+    save_figure(fig5, out / "fig5.png", dpi=150)
     figures = ["fig1.png", "fig5.png"]
     if res.recovery:
-        fig_fit_recovery(res.recovery).savefig(out / "fig_fit_recovery.png", dpi=150)
+        save_figure(fig_fit_recovery(res.recovery), out / "fig_fit_recovery.png", dpi=150)
         figures.append("fig_fit_recovery.png")
     summary = {
         "figures": figures,
