@@ -2,7 +2,8 @@
 
 Public API: `Rod` (stiffness + stress-free reference), `helix_rod`, `straight_rod`,
 `rod_from_shape`; couplings `AbstractCoupling`, `CentrelineCoupling` (b, Olson et al. 2013),
-`SegmentCoupling` (a, the paper's cylinders); base motions `AbstractBaseMotion`,
+`SegmentCoupling` (a, the paper's cylinders), `LocalDragCoupling` (c, resistive-force drag;
+`local_drag`, `node_lengths`); base motions `AbstractBaseMotion`,
 `BaseMotion` (sampled), `SteadyRotation`, `PrecessingRotation` (analytic); time stepping
 `simulate` (implicit adaptive, diffrax Kvaerno), `simulate_euler` (explicit reference);
 diagnostics `velocities`, `endpoint_displacement`, `arclength_change`, `rigid_resistance`.
@@ -32,6 +33,9 @@ from ._elastic import helix_rod as helix_rod
 from ._elastic import higdon_centreline as higdon_centreline
 from ._elastic import rod_from_shape as rod_from_shape
 from ._elastic import straight_rod as straight_rod
+from ._local_drag import LocalDragCoupling as LocalDragCoupling
+from ._local_drag import local_drag as local_drag
+from ._local_drag import node_lengths as node_lengths
 
 __all__ = [
     "AbstractBaseMotion",
@@ -42,6 +46,9 @@ __all__ = [
     "CentrelineCoupling",
     "SegmentCoupling",
     "centreline_zeta_perp",
+    "LocalDragCoupling",
+    "local_drag",
+    "node_lengths",
     "RodSolution",
     "RodState",
     "arclength_change",
