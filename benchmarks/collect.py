@@ -3,7 +3,7 @@
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ORDER = ("hook", "stokes", "swim", "rod", "flick")
+ORDER = ("hook", "stokes", "swim", "rod", "flick", "peers")
 
 HEADER = """# Benchmarks
 

@@ -7,4 +7,9 @@ for b in hook stokes swim rod flick; do
   echo "== benchmarks/$b.py $*"
   python "benchmarks/$b.py" "$@"
 done
+# side by side with PyElastica: only where the bench extra is installed (pip install ".[bench]")
+if python -c "import elastica" 2>/dev/null; then
+  echo "== benchmarks/peers.py $*"
+  python benchmarks/peers.py "$@"
+fi
 python benchmarks/collect.py

@@ -8,13 +8,16 @@
     fluid on that piece are
 
         f_k   = -l_k [zeta_par t t^T + zeta_perp (I - t t^T)] u_k
-        tau_k = -l_k [zeta_rot t t^T + zeta_perp l_k^2 / 12 (I - t t^T)] w_k
+        tau_k = -l_k [zeta_rot t t^T + zeta_tilt (I - t t^T)] w_k
 
     (`local_drag`), zeta_par, zeta_perp the drag coefficients per length (N s / m^2; e.g.
     `jaxflick.rft.drag_coefficients`), zeta_rot = 4 pi mu a^2 the drag per length of a
-    cylinder of radius a spinning about its axis (N s), and zeta_perp l^3 / 12 the drag of a
-    rigid piece of length l turning about its centre perpendicular to its axis (it vanishes
-    as l^2 per length as the grid is refined; it keeps the mobility finite). The loads the
+    cylinder of radius a spinning about its axis (N s), and zeta_tilt (N s) that of the
+    cross-section turning about a perpendicular axis, by default also 4 pi mu a^2: the
+    motion of the rod's pieces across the flow is already carried by the node velocities, so
+    a rigid-piece term zeta_perp l^3 / 12 would count it twice (by O(l^2 / R^2) on a helix of
+    radius R); any zeta_tilt > 0 keeps the mobility finite, and its effect on the centreline
+    vanishes as a^2 / L^2. The loads the
     rod exerts on the fluid are minus these, so the mobility of the coupling interface
     (`AbstractCoupling`) is the block-diagonal inverse [u_k; w_k] = R_k^{-1} [g_k; m_k].
     Cheap: O(n) per evaluation (stored dense as (6n, 6n) for the common interface), and
@@ -42,20 +45,20 @@ def node_lengths(ds, n_nodes: int):
     return 0.5 * (jnp.concatenate([z, seg]) + jnp.concatenate([seg, z]))
 
 
-def local_drag(t, u, w, lengths, zeta_par, zeta_perp, zeta_rot):
+def local_drag(t, u, w, lengths, zeta_par, zeta_perp, zeta_rot, zeta_tilt):
     """Force (n, 3) N and torque (n, 3) N m of the fluid on the nodes (module docstring).
 
     **Arguments:** `t` (n, 3) unit tangents, `u` (n, 3) node velocities (m/s), `w` (n, 3)
     angular velocities (rad/s), `lengths` (n,) node lengths (m), `zeta_par`, `zeta_perp`
-    (N s / m^2) and `zeta_rot` (N s) drag coefficients per length.
+    (N s / m^2), `zeta_rot` and `zeta_tilt` (N s) drag coefficients per length.
     **Returns:** (f, tau) = (-l [zeta_par t t^T + zeta_perp (I - t t^T)] u,
-    -l [zeta_rot t t^T + zeta_perp l^2 / 12 (I - t t^T)] w).
+    -l [zeta_rot t t^T + zeta_tilt (I - t t^T)] w).
     """
     l = jnp.asarray(lengths)[:, None]
     ut = jnp.sum(t * u, axis=1, keepdims=True) * t
     wt = jnp.sum(t * w, axis=1, keepdims=True) * t
     f = -l * (zeta_par * ut + zeta_perp * (u - ut))
-    tau = -l * (zeta_rot * wt + zeta_perp * l**2 / 12 * (w - wt))
+    tau = -l * (zeta_rot * wt + zeta_tilt * (w - wt))
     return f, tau
 
 
@@ -63,8 +66,8 @@ class LocalDragCoupling(AbstractCoupling):
     """Coupling (c): local resistive-force drag, block-diagonal mobility (module docstring).
 
     **Arguments:** `viscosity` (Pa s), `zeta_par`, `zeta_perp` (N s / m^2 per length),
-    `lengths` (n,) node lengths (m; `node_lengths(rod.ds, N + 1)`), `zeta_rot` (N s per
-    length; default 4 pi mu a^2 from `radius`), `radius` (filament radius a, m).
+    `zeta_rot`, `zeta_tilt` (N s per length, rotation about / perpendicular to the tangent),
+    `lengths` (n,) node lengths (m; `node_lengths(rod.ds, N + 1)`).
     Build with `LocalDragCoupling.for_rod`.
     """
 
@@ -72,6 +75,7 @@ class LocalDragCoupling(AbstractCoupling):
     zeta_par: jnp.ndarray = eqx.field(converter=jnp.asarray)
     zeta_perp: jnp.ndarray = eqx.field(converter=jnp.asarray)
     zeta_rot: jnp.ndarray = eqx.field(converter=jnp.asarray)
+    zeta_tilt: jnp.ndarray = eqx.field(converter=jnp.asarray)
     lengths: jnp.ndarray = eqx.field(converter=jnp.asarray)
 
     def __check_init__(self):
@@ -79,6 +83,7 @@ class LocalDragCoupling(AbstractCoupling):
         check_range("LocalDragCoupling.zeta_par", self.zeta_par, low=0.0, unit="N s/m^2")
         check_range("LocalDragCoupling.zeta_perp", self.zeta_perp, low=0.0, unit="N s/m^2")
         check_range("LocalDragCoupling.zeta_rot", self.zeta_rot, low=0.0, unit="N s")
+        check_range("LocalDragCoupling.zeta_tilt", self.zeta_tilt, low=0.0, unit="N s")
         check_range("LocalDragCoupling.lengths", self.lengths, low=0.0, unit="m")
 
     @classmethod
@@ -92,14 +97,15 @@ class LocalDragCoupling(AbstractCoupling):
         flagellum=None,
         coefficients: str = "gray-hancock",
         zeta_rot=None,
+        zeta_tilt=None,
     ):
         """The coupling for `rod`'s nodes (lengths from rod.ds, zeta_rot = 4 pi mu a^2).
 
         **Arguments:** `rod` (`Rod`), `viscosity` (Pa s), `zeta_par`, `zeta_perp` (N s/m^2),
         or instead `flagellum` (`jaxflick.params.Flagellum`) to take them from
         `jaxflick.rft.drag_coefficients(flagellum, fluid, coefficients)` (Gray-Hancock or
-        Lighthill, length scale the helix pitch), `zeta_rot` (N s; default 4 pi mu a^2 with
-        a = rod.radius).
+        Lighthill, length scale the helix pitch), `zeta_rot`, `zeta_tilt` (N s; default
+        4 pi mu a^2 with a = rod.radius).
         **Raises:** ValueError if neither both coefficients nor `flagellum` are given.
         """
         if flagellum is not None:
@@ -114,11 +120,13 @@ class LocalDragCoupling(AbstractCoupling):
         if zeta_rot is None:
             a = jnp.mean(jnp.asarray(rod.radius))
             zeta_rot = 4 * jnp.pi * viscosity * a**2
+        zeta_tilt = zeta_rot if zeta_tilt is None else zeta_tilt
         return cls(
             viscosity=viscosity,
             zeta_par=zeta_par,
             zeta_perp=zeta_perp,
             zeta_rot=zeta_rot,
+            zeta_tilt=zeta_tilt,
             lengths=node_lengths(rod.ds, rod.n_segments + 1),
         )
 
@@ -135,7 +143,7 @@ class LocalDragCoupling(AbstractCoupling):
             tt = jnp.outer(tk, tk)
             p = jnp.eye(3) - tt
             mt = (tt / self.zeta_par + p / self.zeta_perp) / lk
-            mr = (tt / self.zeta_rot + p * 12 / (self.zeta_perp * lk**2)) / lk
+            mr = (tt / self.zeta_rot + p / self.zeta_tilt) / lk
             z = jnp.zeros((3, 3))
             return jnp.block([[mt, z], [z, mr]])
 
