@@ -622,7 +622,7 @@ def main():
             chosen_jf = (rt, r, err)
     say("jaxflick (ROS2, local drag), tolerance scan (atol = rtol):")
     say()
-    say("| rtol | steps (rejected) | compile (s) | run (s) | max tip error / delta_0 |")
+    say("| rtol | steps (rejected) | tiny-window call (s) | run (s) | max tip error / delta_0 |")
     say("| --- | --- | --- | --- | --- |")
     for rt, r, err in rows:
         say(
@@ -694,12 +694,13 @@ def main():
         rt, rj, ej = chosen_jf
         say(
             f"**Equal accuracy (<= 1% of delta_0):** jaxflick rtol {rt:g}: {rj['steps']} steps, "
-            f"{rj['run_s']:.3f} s run + {rj['compile_s']:.2f} s compile (error {ej:.1e}); "
+            f"{rj['run_s']:.3f} s run (error {ej:.1e}); "
             f"PyElastica rho = {rho:.0e}, dt = {r['dt']:.2e} s: {r['planned']} steps, "
             f"{r['wall_s']:.2f} s (error {err:.1e}). Ratio PyElastica / jaxflick run: "
             f"**{r['wall_s'] / rj['run_s']:.1f}x** "
-            f"({r['wall_s'] / (rj['run_s'] + rj['compile_s']):.1f}x including jaxflick's "
-            f"compilation); per step: jaxflick {rj['run_s'] / rj['steps'] * 1e3:.2f} ms, "
+            f"({r['wall_s'] / (rj['run_s'] + ref_g['compile_s']):.2f}x including jaxflick's "
+            f"{ref_g['compile_s']:.0f} s compilation); per step: jaxflick "
+            f"{rj['run_s'] / rj['steps'] * 1e3:.2f} ms, "
             f"PyElastica {r['per_step_s'] * 1e6:.1f} us."
         )
     else:
@@ -716,7 +717,8 @@ def main():
     )
     say()
     say(
-        "| code | setting | steps | compile / first steps (s) | run (s) | F_x (pN) | "
+        "| code | setting | steps | compile, tiny-window call / first 20 steps (s) | run (s) | "
+        "F_x (pN) | "
         "T_x (pN um) | vs jaxflick reference |"
     )
     say("| --- | --- | --- | --- | --- | --- | --- | --- |")
@@ -775,7 +777,7 @@ def main():
         lab = "measured" if not r["capped"] else "EXTRAPOLATED"
         say(
             f"**Equal accuracy (<= 1%):** jaxflick rtol {rt:g}: {s['steps']} steps, "
-            f"{s['run_s']:.2f} s run + {s['compile_s']:.2f} s compile; PyElastica: "
+            f"{s['run_s']:.2f} s run (compile {sref['compile_s']:.0f} s, once); PyElastica: "
             f"{r['planned']} steps, {pe_wall:.1f} s ({lab}). Ratio: "
             f"**{pe_wall / s['run_s']:.0f}x** ({lab})."
         )
