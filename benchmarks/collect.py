@@ -3,7 +3,17 @@
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ORDER = ("hook", "stokes", "swim", "rod", "flick", "sweep", "fit_recovery")
+ORDER = (
+    "hook",
+    "stokes",
+    "swim",
+    "rod",
+    "flick",
+    "sweep",
+    "fit_recovery",
+    "peers",
+    "compilation",
+)
 
 HEADER = """# Benchmarks
 

@@ -3,8 +3,13 @@
 # results_<area>.md tables each script writes. Usage: bash benchmarks/run_all.sh [--quick]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for b in hook stokes swim rod flick sweep fit_recovery; do
+for b in hook stokes swim rod flick sweep fit_recovery compilation; do
   echo "== benchmarks/$b.py $*"
   python "benchmarks/$b.py" "$@"
 done
+# side by side with PyElastica: only where the bench extra is installed (pip install ".[bench]")
+if python -c "import elastica" 2>/dev/null; then
+  echo "== benchmarks/peers.py $*"
+  python benchmarks/peers.py "$@"
+fi
 python benchmarks/collect.py
