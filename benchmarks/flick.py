@@ -10,6 +10,16 @@
    (hook 20, flagellum 30, body 200 points) for k_H = 1 (stable run), compile time (first
    call over a tiny window) separately; the 50 ms projection against the issue's aim (30
    minutes on 2 cores) and the peak memory (ru_maxrss) against 24 GB.
+3. Profile of one step (`--profile`): each jitted piece of a ROS2 step of
+   `flick.simulate` timed separately on the same state (block_until_ready, median of
+   repeats): the hydrodynamic matrices, the elastic (and contact) loads and their Jacobian,
+   one right-hand side with the matrices given, its Jacobian (jacfwd, matrices frozen), the
+   LU factorization and solves of the W-matrix; with the step and rejection counts and the
+   revolutions of a short run, the run's wall time per step against the sum of its pieces
+   (the rest is loop and Python overhead between compiled chunks). `--contact FILE.npz`
+   (arrays `ts`, `ys` of a flick run at the quick resolution, k_H = 0.25, e.g. saved from
+   `flick.run_flick(0.25, duration=15e-3, n_save=151, resolution="quick", tilt=0.3)`)
+   adds the same profile from its first saved state with the steric contact active.
 Writes benchmarks/results_flick.md.
 """
 
@@ -27,11 +37,15 @@ from pathlib import Path  # noqa: E402
 
 import equinox as eqx  # noqa: E402
 import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import jax.scipy.linalg as jsl  # noqa: E402
 import numpy as np  # noqa: E402
 
 import jaxflick  # noqa: E402, F401
 from jaxflick import flick as F  # noqa: E402
-from jaxflick.flick._model import sub_points  # noqa: E402
+from jaxflick.flick import _dynamics as D  # noqa: E402
+from jaxflick.flick._model import contact_energy, contact_forces, sub_points  # noqa: E402
+from jaxflick.rod._stepper import GAMMA  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 
@@ -119,11 +133,174 @@ def bench_run(model, window, n_save):
     return dict(compile=compile_t, wall=sol.wall_time, steps=sol.num_steps, window=window)
 
 
+def _timed(f, *args, reps=5):
+    """(first call incl. compile, median of `reps` warm calls) in seconds."""
+    t = time.perf_counter()
+    jax.block_until_ready(f(*args))
+    first = time.perf_counter() - t
+    runs = []
+    for _ in range(reps):
+        t = time.perf_counter()
+        jax.block_until_ready(f(*args))
+        runs.append(time.perf_counter() - t)
+    return first, float(np.median(runs))
+
+
+def _elastic(model, t, v):
+    x, q = D.body_frame_rod(model, *D.unpack(model, v)[2:])
+    g, m = model.rod_at(t).loads(x, q)
+    return jnp.concatenate([g + contact_forces(model, x), m], 1)
+
+
+@eqx.filter_jit
+def _j_hydro(model, v):
+    return F.hydro_matrices(model, D._x_of(model, v))
+
+
+@eqx.filter_jit
+def _j_elastic(model, t, v):
+    return _elastic(model, t, v)
+
+
+@eqx.filter_jit
+def _j_elastic_jac(model, t, v):
+    return jax.jacfwd(lambda vv: _elastic(model, t, vv))(v)
+
+
+@eqx.filter_jit
+def _j_rhs_frozen(model, t, v, mats):
+    return D._rhs(model, t, v, mats)
+
+
+@eqx.filter_jit
+def _j_jac_frozen(model, t, v, mats):
+    return jax.jacfwd(lambda vv: D._rhs(model, t, vv, mats))(v)
+
+
+@eqx.filter_jit
+def _j_rhs(model, t, v):
+    return D._rhs(model, t, v)
+
+
+@eqx.filter_jit
+def _j_derivs(model, t, v):
+    return D._derivs(model, t, v)
+
+
+@jax.jit
+def _j_lu(jm, h):
+    return jsl.lu_factor(jnp.eye(jm.shape[0]) - GAMMA * h * jm)
+
+
+@jax.jit
+def _j_solve(lu, b):
+    return jsl.lu_solve(lu, b)
+
+
+def profile(model, v, t, window, n_save, reps=5):
+    """Time the pieces of one step at state v, then run `window` s from v (module doc, 3)."""
+    t = jnp.asarray(t)
+    mats = _j_hydro(model, v)
+    _, _, jm = _j_derivs(model, t, v)
+    lu = _j_lu(jm, jnp.asarray(1e-5))
+    b = jnp.ones(v.shape[0])
+    pieces = dict(
+        hydro=_timed(_j_hydro, model, v, reps=reps),
+        elastic=_timed(_j_elastic, model, t, v, reps=reps),
+        elastic_jac=_timed(_j_elastic_jac, model, t, v, reps=reps),
+        rhs_frozen=_timed(_j_rhs_frozen, model, t, v, mats, reps=reps),
+        jac_frozen=_timed(_j_jac_frozen, model, t, v, mats, reps=reps),
+        rhs=_timed(_j_rhs, model, t, v, reps=reps),
+        derivs=_timed(_j_derivs, model, t, v, reps=reps),
+        lu=_timed(_j_lu, jm, jnp.asarray(1e-5), reps=reps),
+        solve=_timed(_j_solve, lu, b, reps=reps),
+    )
+    w = {k: p[1] for k, p in pieces.items()}
+    attempt = w["rhs"] + w["lu"] + 3 * w["solve"]  # one trial step (f at the stage, W, 3 solves)
+    ts = float(t) + np.linspace(0.0, window, n_save)
+    F.simulate(model, ts[:2], state0=v, chunk=1)  # compile the integrator once
+    tc = time.perf_counter()
+    sol = F.simulate(model, ts, state0=v, chunk=1)
+    wall = time.perf_counter() - tc
+    turns = float(sol.ys[-1, 7] - sol.ys[0, 7]) / (2 * np.pi)
+    compute = sol.num_steps * (attempt + w["derivs"]) + sol.num_rejected * attempt
+    return dict(
+        pieces=pieces,
+        attempt=attempt,
+        n=int(v.shape[0]),
+        steps=sol.num_steps,
+        rejected=sol.num_rejected,
+        turns=turns,
+        wall=wall,
+        compute=compute,
+        window=window,
+        contact=float(contact_energy(model, D._x_of(model, jnp.asarray(v)))),
+    )
+
+
+def profile_lines(title, p):
+    pc, w = p["pieces"], {k: v[1] for k, v in p["pieces"].items()}
+    step = p["attempt"] + w["derivs"]
+    per = p["wall"] / max(p["steps"], 1)
+    rows = [
+        ("hydrodynamic matrices (`hydro_matrices`)", "hydro"),
+        ("elastic + contact loads", "elastic"),
+        ("their Jacobian (jacfwd)", "elastic_jac"),
+        ("right-hand side, matrices given (joint solve, velocities)", "rhs_frozen"),
+        ("Jacobian of the right-hand side (jacfwd, matrices frozen)", "jac_frozen"),
+        ("right-hand side with its matrices (one per trial step)", "rhs"),
+        ("f, df/dt, J at an accepted step (`_derivs`)", "derivs"),
+        (f"LU of the W-matrix ({p['n']} x {p['n']})", "lu"),
+        ("one LU solve (3 per trial step)", "solve"),
+    ]
+    out = [
+        f"**{title}** ({p['n']} state variables; contact energy at the start {p['contact']:.2e} J)",
+        "",
+        "| piece of one step | warm (ms) | first call incl. compile (s) | share of a step |",
+        "|---|---|---|---|",
+    ]
+    share = dict(
+        hydro=2 * w["hydro"],
+        elastic=None,
+        elastic_jac=None,
+        rhs_frozen=None,
+        jac_frozen=w["jac_frozen"],
+        rhs=None,
+        derivs=None,
+        lu=w["lu"],
+        solve=3 * w["solve"],
+    )
+    for name, k in rows:
+        sh = share[k]
+        out.append(
+            f"| {name} | {1e3 * w[k]:.2f} | {pc[k][0]:.1f} | "
+            + (f"{100 * sh / step:.0f}% |" if sh is not None else "(inside the rows below) |")
+        )
+    out += [
+        "",
+        f"Run of {1e3 * p['window']:.2f} ms from this state: {p['steps']} accepted steps, "
+        f"{p['rejected']} rejected, {p['turns']:.2f} motor turns "
+        f"({p['steps'] / max(p['turns'], 1e-9):.0f} steps per turn); "
+        f"wall {p['wall']:.1f} s = {1e3 * per:.0f} ms per accepted step against "
+        f"{1e3 * step:.0f} ms for its pieces (trial step {1e3 * p['attempt']:.0f} ms + "
+        f"`_derivs` {1e3 * w['derivs']:.0f} ms; rejections add "
+        f"{1e3 * p['rejected'] * p['attempt'] / max(p['steps'], 1):.0f} ms per step); "
+        f"loop and Python overhead {100 * (1 - p['compute'] / p['wall']):.0f}% of the wall "
+        "time (negative: the fused loop is faster than its pieces timed apart).",
+        "",
+    ]
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="quick resolution, short window")
     ap.add_argument("--window", type=float, default=None, help="simulated time (s)")
+    ap.add_argument("--profile", action="store_true", help="only the profile of one step")
+    ap.add_argument("--contact", default=None, help="flick run .npz for the contact profile")
     args = ap.parse_args()
+    if args.profile:
+        return main_profile(args)
     res = F.RESOLUTIONS["quick" if args.quick else "default"]
     window = args.window or (2e-4 if args.quick else 1e-3)
     k_h, torque = 1.0, 2000e-21
@@ -171,6 +348,67 @@ def main():
     name = "results_flick_quick.md" if args.quick else "results_flick.md"
     (HERE / name).write_text("\n".join(lines) + "\n")
     print(f"wrote {HERE / name}")
+
+
+def main_profile(args):
+    """Profile at the quick resolution (hook 20, flagellum 12, body 100), k_H = 1 forward run
+    from a 2.9 deg tilt after 0.3 ms; with `--contact`, k_H = 0.25 from the flick run's first
+    saved state with contact (module doc, 3)."""
+    res = F.RESOLUTIONS["quick"]
+    torque = 2000e-21
+    load = os.getloadavg()[0]
+
+    def swimmer(k_h, **kw):
+        return F.flick_swimmer(
+            n_hook=res[0],
+            n_flagellum=res[1],
+            n_body=res[2],
+            motor_torque=torque,
+            hook_stiffness=F.ConstantStiffness(k_h * torque * 1e-7),
+            **kw,
+        )
+
+    window = args.window or 1e-3
+    fwd = swimmer(1.0)
+    warm = F.simulate(fwd, np.array([0.0, 3e-4]), tilt=0.05, chunk=1)
+    v = jnp.asarray(warm.ys[-1])
+    p_fwd = profile(fwd, v, 3e-4, window, 11)
+    print("forward", p_fwd, flush=True)
+    lines = [
+        "## Profile of one step (`python benchmarks/flick.py --profile`)",
+        "",
+        f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
+        f"2 shared CPU cores, load average {load:.1f} at the start (other jobs running: "
+        "absolute times are inflated, the shares are what matters). Pieces timed apart on "
+        "the same state; a step = one trial step (right-hand side with its hydrodynamic "
+        "matrices, LU of the W-matrix, 3 solves) + `_derivs` at the accepted state "
+        "(matrices, df/dt by jvp, J by jacfwd with the matrices frozen).",
+        "",
+    ]
+    lines += profile_lines("Forward run, k_H = 1, state at 0.3 ms from a 2.9 deg tilt", p_fwd)
+    if args.contact:
+        law = dict(motor_knee=2 * np.pi * 1700.0, motor_zero_speed=2 * np.pi * 3400.0)
+        flick = swimmer(0.25, **law)
+        d = np.load(args.contact)
+        e = [float(contact_energy(flick, D._x_of(flick, jnp.asarray(y)))) for y in d["ys"]]
+        i = int(np.flatnonzero(np.asarray(e) > 0)[0])
+        p_con = profile(flick, jnp.asarray(d["ys"][i]), float(d["ts"][i]), window, 11)
+        print("contact", p_con, flush=True)
+        lines += profile_lines(
+            f"Through contact, k_H = 0.25 flick from its first state in contact "
+            f"(t = {1e3 * float(d['ts'][i]):.1f} ms)",
+            p_con,
+        )
+    else:
+        lines += [
+            "Through contact: not measured in this run (pass `--contact` with a saved flick "
+            "run; the k_H = 0.25 flick reaches contact after ~10 ms, 5-15 min of simulation "
+            "at this resolution).",
+            "",
+        ]
+    path = HERE / "results_flick_profile.md"
+    path.write_text("\n".join(lines))
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":

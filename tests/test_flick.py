@@ -300,6 +300,44 @@ def test_joint_solve_follows_the_torque_speed_law(model):
     assert rate(high)[0] == pytest.approx(w1, rel=1e-12)
 
 
+def test_motor_resists_past_its_zero_torque_speed(model):
+    """The law holds on both sides of the zero-torque speed. A hook twisted ahead of the
+    motor (the pre-twist of -3 x the motor torque) drives the joint forward even without
+    motor torque (at a ~ 8e7 rad/s: the hook's base has almost no rotational drag); with a
+    law whose zero-torque speed lies below a the solve must return the closed-form
+    intersection of psi_dot = a + b T with the law's falling branch, beyond the zero-torque
+    speed, where the joint delivers the law's negative (resisting) torque."""
+    v = F.initial_state(
+        eqx.tree_at(lambda mm: mm.motor_torque, model, jnp.asarray(-3 * T_MOTOR)), 0.2, 0.4
+    )
+
+    def rate(m):
+        return float(F.instantaneous(m, 0.0, v)["psi_dot"])
+
+    a = rate(eqx.tree_at(lambda mm: mm.motor_torque, model, jnp.asarray(0.0)))
+    b = (rate(model) - a) / T_MOTOR
+    knee, zero = 0.1 * a, 0.18 * a
+    assert a > 0 and b > 0
+    law = F.flick_swimmer(
+        n_hook=10,
+        n_flagellum=30,
+        n_body=200,
+        motor_torque=T_MOTOR,
+        motor_knee=knee,
+        motor_zero_speed=zero,
+    )
+    c = b * T_MOTOR / (zero - knee)
+    expect = (a + c * zero) / (1 + c)
+    st = F.instantaneous(law, 0.0, v)
+    w = float(st["psi_dot"])
+    torque = float(st["loads"][0, 3] - st["elastic"][0, 3])
+    print(f"a = {a:.0f} rad/s, zero-torque speed {zero:.0f}, rate {w:.0f}, torque {torque:.3e}")
+    assert w == pytest.approx(expect, rel=1e-8)
+    assert w > zero
+    assert torque < 0 and torque == pytest.approx(float(law.motor_torque_at(w)), rel=1e-8)
+    assert np.all(F.balance_residual(law, 0.0, v) < 1e-8)
+
+
 def test_hook_contact_detects_a_loop(model):
     """Straight and quarter-circle hooks are valid; a hook bent into a closed loop touches
     itself (clearance 0) and its curvature radius L_H / (2 pi) = 1.6 hook radii."""
@@ -410,47 +448,130 @@ def test_hook_resolution_study():
             assert np.max(np.abs(a - b)) < tol
 
 
-@pytest.mark.slow
-def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
-    """Hook and flagellum 100x stiffer than Table I's (k_H = 18): over 1.5 ms from a straight
-    pre-twisted hook the mean motor rate of the simulation (0.5-1.5 ms, one revolution)
-    matches the rigid swimmer of the same discretization at the same motor angles
-    (`rigid_swimmer`, whole-mobility route) within 1% (measured +0.1%) and the mean speed
-    within 5% (measured -3.9%, the same with 1000x stiffer rods including EA and GA: not an
-    elastic compliance; the rod keeps a stiffness-independent wobble of ~7 nm at the tip
-    once per revolution in the motor frame, whose cause is not identified), and the rod
-    stays within 0.5 deg of its reference shape. ~2 min."""
-    stiff_fl = Flagellum(EI=100 * FL.EI, GJ=100 * FL.GJ)
-    hook = Hook(EI=100 * HOOK.EI, GJ=100 * HOOK.GJ)
-    m = F.flick_swimmer(
-        flagellum=stiff_fl,
-        hook=hook,
-        n_hook=10,
-        n_flagellum=12,
-        n_body=100,
-        hook_stiffness=F.ConstantStiffness(100 * HOOK.EI),
+def _stiff_swimmer(scale, n_hook, n_flagellum, n_body):
+    """The swimmer with hook and flagellum `scale` x stiffer than Table I (EI, GJ, EA, GA)."""
+    fl = Flagellum(EI=scale * FL.EI, GJ=scale * FL.GJ, EA=scale * FL.EA, GA=scale * FL.GA)
+    return F.flick_swimmer(
+        flagellum=fl,
+        hook=Hook(EI=scale * HOOK.EI, GJ=scale * HOOK.GJ),
+        n_hook=n_hook,
+        n_flagellum=n_flagellum,
+        n_body=n_body,
+        hook_stiffness=F.ConstantStiffness(scale * HOOK.EI),
     )
-    ts = np.linspace(0.0, 1.5e-3, 16)
-    sol = F.simulate(m, ts, tilt=0.0)
-    u = np.array(
-        [np.asarray(F.instantaneous(m, t, jnp.asarray(v))["xi"]) for t, v in zip(ts, sol.ys)]
+
+
+def _compare_with_rigid(m, sol, i0):
+    """Coupled run vs the rigid swimmer carried over the same window from the same state
+    (`rigid_trajectory`: same shape, pose and motor angle at ts[i0]): ratios of the net
+    displacement of the hook base and of the motor angle turned, and the angle (rad)
+    between the two final body orientations."""
+    ts, ys = sol.ts, sol.ys
+    rig = F.rigid_trajectory(m, ys[i0], ts[-1] - ts[i0], 16)
+    d_sim = (ys[-1, :3] - ys[i0, :3]) * 1e-6
+    d_rig = np.asarray(rig.position[-1]) - ys[i0, :3] * 1e-6
+    speed = np.linalg.norm(d_sim) / np.linalg.norm(d_rig)
+    rate = (ys[-1, 7] - ys[i0, 7]) / (float(rig.psi[-1]) - ys[i0, 7])
+    qs = np.asarray(F.unpack(m, jnp.asarray(ys[-1]))[1])
+    turn = 2 * np.arccos(min(1.0, abs(float(np.dot(qs, np.asarray(rig.orientation[-1]))))))
+    return speed, rate, turn, np.linalg.norm(d_rig) / (ts[-1] - ts[i0])
+
+
+def _saved_state_speed(m, sol, i0):
+    """Mean of the instantaneous body speeds (`instantaneous`) at the saved states from i0."""
+    return -np.mean(
+        [
+            float(F.instantaneous(m, t, jnp.asarray(v))["xi"][0])
+            for t, v in zip(sol.ts[i0:], sol.ys[i0:])
+        ]
     )
-    w = F.motor_rate(m, sol)
-    # the rigid swimmer at the same motor angle (the helix's phase sets the instantaneous velocity)
-    rig = []
-    for v in sol.ys:
-        psi = F.unpack(m, jnp.asarray(v))[2]
-        x = R._quat.qrotate(R._quat.qaxisangle(jnp.array([1.0, 0, 0]), psi)[None], m.rod.x_ref)
-        rig.append(F.rigid_swimmer(m, x))
-    late = ts >= 0.5e-3
-    speed = -np.mean(u[late, 0])
-    speed_rig = np.mean([float(r["speed"]) for r, k in zip(rig, late) if k])
-    rate_rig = np.mean([float(r["psi_dot"]) for r, k in zip(rig, late) if k])
+
+
+#: two short runs at a small resolution (hook 6, flagellum 12, body 60) with the same save
+#: times (one compiled integrator): 100x stiff from a straight hook, Table I at k_H = 1
+SHORT_TS = np.linspace(0.0, 1.3e-3, 14)
+
+
+@pytest.fixture(scope="module")
+def short_runs():
+    stiff = _stiff_swimmer(100.0, 6, 12, 60)
+    soft = F.flick_swimmer(
+        n_hook=6, n_flagellum=12, n_body=60, hook_stiffness=F.ConstantStiffness(T_MOTOR * 1e-7)
+    )
+    n = SHORT_TS.size - 1
+    return dict(
+        stiff=stiff,
+        stiff_sol=F.simulate(stiff, SHORT_TS, tilt=0.0, chunk=n),
+        soft=soft,
+        soft_sol=F.simulate(soft, SHORT_TS, tilt=0.05, chunk=n),
+    )
+
+
+def test_short_stiff_run_swims_as_the_rigid_swimmer(short_runs):
+    """Hook and flagellum 100x stiffer (EI, GJ, EA, GA) at hook 6, flagellum 12, body 60:
+    over 0.3-1.3 ms (about one revolution, after the start-up transient) the coupled run's
+    net displacement and motor angle match the rigid swimmer carried from the run's state
+    at 0.3 ms (`rigid_trajectory`) within 0.5% (measured +0.17% and +0.04%), its final body
+    orientation within 5 mrad (measured 0.6), and the rod stays within 0.5 deg of its
+    reference shape. (With 6 flagellum segments the zig-zag "helix" swims at 9 um/s and
+    the net displacement over a partial revolution is dominated by its wobble.)"""
+    m, sol = short_runs["stiff"], short_runs["stiff_sol"]
+    i0 = 3
+    speed, rate, turn, u_rig = _compare_with_rigid(m, sol, i0)
     print(
-        f"speed {1e6 * speed:.2f} vs rigid {1e6 * speed_rig:.2f} um/s, motor "
-        f"{np.mean(w[late]):.0f} vs {rate_rig:.0f} rad/s, steps {sol.num_steps}"
+        f"speed ratio {speed:.5f} (rigid {1e6 * u_rig:.2f} um/s), rate ratio {rate:.5f}, "
+        f"orientation {1e3 * turn:.2f} mrad, steps {sol.num_steps}"
     )
-    assert speed == pytest.approx(speed_rig, rel=0.05)
-    assert np.mean(w[late]) == pytest.approx(rate_rig, rel=0.01)
+    assert speed == pytest.approx(1.0, abs=5e-3)
+    assert rate == pytest.approx(1.0, abs=5e-3)
+    assert turn < 5e-3
     hook_angle, flag_angle = F.deflection(m, sol)
     assert np.max(hook_angle) < 0.5 and np.max(flag_angle) < 0.5
+
+
+def test_short_run_keeps_force_and_torque_balance(short_runs):
+    """Table I flagellum, k_H = 1, from a 2.9 deg tilt at hook 6, flagellum 12, body 60: at every
+    saved state of 1.3 ms the total force and torque on the fluid, recomputed from the body
+    point forces and rod loads, vanish (relative 1e-8), the joint delivers the motor torque,
+    and the hook deflection stays below 6 deg."""
+    m, sol = short_runs["soft"], short_runs["soft_sol"]
+    for t, v in zip(sol.ts, sol.ys):
+        assert np.all(F.balance_residual(m, t, v) < 1e-8)
+    st = F.instantaneous(m, sol.ts[-1], jnp.asarray(sol.ys[-1]))
+    assert float(st["loads"][0, 3] - st["elastic"][0, 3]) == pytest.approx(T_MOTOR, rel=1e-9)
+    hook_angle, _ = F.deflection(m, sol)
+    print("hook angle", np.round(hook_angle, 2), "steps", sol.num_steps)
+    assert np.max(hook_angle) < 6.0
+
+
+@pytest.mark.slow
+def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
+    """Hook and flagellum 100x stiffer than Table I (EI, GJ, EA, GA), hook 10, flagellum 12,
+    body 100, 1.5 ms from a straight pre-twisted hook: over 0.5-1.5 ms the net displacement
+    and motor angle match `rigid_trajectory` from the run's state at 0.5 ms within 0.5%.
+
+    The mean of `instantaneous`'s body speed at the saved states does not: the W-method's
+    end-of-step state sits O(h^2) off the quasi-static shape of the stiff elastic modes, and
+    the velocity there is stiffness x offset, which does not vanish as the rod stiffens
+    (measured -3.6% at 100x and -3.5% at 1000x EI, GJ with 0.1 ms steps). It is a property
+    of evaluating the right-hand side at a saved state, not of the trajectory: 4x smaller
+    steps (dt_max 25 us) shrink it more than 5x (measured -0.34%). ~4 min."""
+    m = _stiff_swimmer(100.0, 10, 12, 100)
+    ts = np.linspace(0.0, 1.5e-3, 16)
+    i0 = 5
+    out = {}
+    for dt_max in (1e-4, 2.5e-5):
+        sol = F.simulate(m, ts, tilt=0.0, dt_max=dt_max, chunk=ts.size - 1)
+        speed, rate, turn, u_rig = _compare_with_rigid(m, sol, i0)
+        gap = _saved_state_speed(m, sol, i0) / u_rig - 1.0
+        out[dt_max] = gap
+        print(
+            f"dt_max {dt_max:.1e}: speed ratio {speed:.5f}, rate ratio {rate:.5f}, "
+            f"orientation {1e3 * turn:.2f} mrad, saved-state speed gap {100 * gap:+.2f}%, "
+            f"steps {sol.num_steps}"
+        )
+        assert speed == pytest.approx(1.0, abs=5e-3)
+        assert rate == pytest.approx(1.0, abs=5e-3)
+        hook_angle, flag_angle = F.deflection(m, sol)
+        assert np.max(hook_angle) < 0.5 and np.max(flag_angle) < 0.5
+    assert abs(out[2.5e-5]) < abs(out[1e-4]) / 5

@@ -7,9 +7,9 @@ the hook base; the whole swimmer is force- and torque-free.
 
 Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 `ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
-`instantaneous`, `rigid_swimmer`; diagnostics `deflection`, `trajectory`, `reorientation`,
-`balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`, `motor_rate`,
-`flick_event`; `run_flick` (one cached run end to end).
+`instantaneous`, `rigid_swimmer`, `rigid_trajectory`; diagnostics `deflection`,
+`trajectory`, `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`,
+`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end).
 """
 
 from ._analysis import balance_residual as balance_residual
@@ -23,11 +23,13 @@ from ._analysis import onset as onset
 from ._analysis import reorientation as reorientation
 from ._analysis import trajectory as trajectory
 from ._dynamics import FlickSolution as FlickSolution
+from ._dynamics import RigidMotion as RigidMotion
 from ._dynamics import body_forces as body_forces
 from ._dynamics import initial_state as initial_state
 from ._dynamics import instantaneous as instantaneous
 from ._dynamics import lab_rod as lab_rod
 from ._dynamics import rigid_swimmer as rigid_swimmer
+from ._dynamics import rigid_trajectory as rigid_trajectory
 from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
 from ._model import FlickSwimmer as FlickSwimmer
@@ -67,6 +69,8 @@ __all__ = [
     "instantaneous",
     "lab_rod",
     "rigid_swimmer",
+    "rigid_trajectory",
+    "RigidMotion",
     "simulate",
     "swimmer_rod",
     "unpack",

@@ -22,6 +22,7 @@ frozen in the Jacobian (one evaluation of the matrices per f evaluation).
 from __future__ import annotations
 
 import time
+from typing import NamedTuple
 
 import equinox as eqx
 import jax
@@ -48,6 +49,8 @@ __all__ = [
     "body_frame_rod",
     "instantaneous",
     "rigid_swimmer",
+    "rigid_trajectory",
+    "RigidMotion",
     "simulate",
 ]
 
@@ -397,3 +400,61 @@ def lab_rod(model: FlickSwimmer, v):
     xo, qb, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     return xo + qrotate(qb[None], x), qmul(jnp.broadcast_to(qb, q.shape), q), xo, qb
+
+
+class RigidMotion(NamedTuple):
+    """The rigid swimmer's motion from `rigid_trajectory`: `ts` (K+1,) s, `position` (K+1, 3)
+    m (lab, of the hook base), `orientation` (K+1, 4) (body quaternion), `psi` (K+1,) rad
+    (motor angle)."""
+
+    ts: jnp.ndarray
+    position: jnp.ndarray
+    orientation: jnp.ndarray
+    psi: jnp.ndarray
+
+
+@eqx.filter_jit
+def _rigid_rk4(model, shape, z0, h, n_steps):
+    def rate(z):
+        qb, psi = qnormalize(z[3:7]), z[7]
+        x = jnp.concatenate([jnp.zeros((1, 3)), qrotate(qaxisangle(EX, psi)[None], shape)])
+        r = rigid_swimmer(model, x)
+        xi = r["xi"]
+        return jnp.concatenate(
+            [qrotate(qb, xi[:3]), qdot_from_omega(qb, qrotate(qb, xi[3:])), r["psi_dot"][None]]
+        )
+
+    def step(z, _):
+        k1 = rate(z)
+        k2 = rate(z + 0.5 * h * k1)
+        k3 = rate(z + 0.5 * h * k2)
+        k4 = rate(z + h * k3)
+        zn = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        zn = zn.at[3:7].set(qnormalize(zn[3:7]))
+        return zn, zn
+
+    _, zs = jax.lax.scan(step, z0, None, length=n_steps)
+    return jnp.concatenate([z0[None], zs])
+
+
+def rigid_trajectory(model: FlickSwimmer, v, duration, n_steps: int = 64) -> RigidMotion:
+    """The rigid swimmer carried forward from the flat state `v`: the rod frozen in the
+    motor frame in its shape at v (nodes 1..N, `unpack`'s Y), spun by the motor at the
+    constant torque `motor_torque` and swimming force- and torque-free (`rigid_swimmer` at
+    every instant, whole-mobility route), from v's body pose and motor angle.
+
+    The time-stepping counterpart of `rigid_swimmer`: over the same motor angles it is what
+    the coupled swimmer must do in the stiff limit (tests/test_flick.py). Classical RK4 with
+    `n_steps` equal steps (its error is O((duration / n_steps)^4), negligible at ~60 steps
+    per revolution). **Arguments:** `model`, `v` (flat state), `duration` (s, > 0),
+    `n_steps` (>= 1). **Returns:** `RigidMotion`.
+    """
+    check_range("duration", duration, unit="s")
+    if int(n_steps) < 1:
+        raise ValueError(f"n_steps = {n_steps} is invalid: need >= 1")
+    xo, qb, psi, y, _ = unpack(model, jnp.asarray(v))
+    z0 = jnp.concatenate([xo, qb, jnp.atleast_1d(psi)])
+    h = float(duration) / int(n_steps)
+    zs = _rigid_rk4(model, y, z0, jnp.asarray(h), int(n_steps))
+    ts = h * jnp.arange(int(n_steps) + 1)
+    return RigidMotion(ts, zs[:, :3], zs[:, 3:7], zs[:, 7])
