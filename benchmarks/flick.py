@@ -133,6 +133,9 @@ def bench_run(model, window, n_save):
     return dict(compile=compile_t, wall=sol.wall_time, steps=sol.num_steps, window=window)
 
 
+PROFILE_HEADER = "## Profile of one step"
+
+
 def _timed(f, *args, reps=5):
     """(first call incl. compile, median of `reps` warm calls) in seconds."""
     t = time.perf_counter()
@@ -346,7 +349,9 @@ def main():
         "(large deflection) takes smaller steps.",
     ]
     name = "results_flick_quick.md" if args.quick else "results_flick.md"
-    (HERE / name).write_text("\n".join(lines) + "\n")
+    old = (HERE / name).read_text() if (HERE / name).exists() else ""
+    keep = PROFILE_HEADER + old.split(PROFILE_HEADER)[1] if PROFILE_HEADER in old else ""
+    (HERE / name).write_text("\n".join(lines) + "\n" + ("\n" + keep if keep else ""))
     print(f"wrote {HERE / name}")
 
 
@@ -375,7 +380,7 @@ def main_profile(args):
     p_fwd = profile(fwd, v, 3e-4, window, 11)
     print("forward", p_fwd, flush=True)
     lines = [
-        "## Profile of one step (`python benchmarks/flick.py --profile`)",
+        PROFILE_HEADER + " (`python benchmarks/flick.py --profile`)",
         "",
         f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
         f"2 shared CPU cores, load average {load:.1f} at the start (other jobs running: "
@@ -406,9 +411,10 @@ def main_profile(args):
             "at this resolution).",
             "",
         ]
-    path = HERE / "results_flick_profile.md"
-    path.write_text("\n".join(lines))
-    print(f"wrote {path}")
+    path = HERE / "results_flick.md"
+    head = path.read_text().split(PROFILE_HEADER)[0].rstrip() + "\n\n" if path.exists() else ""
+    path.write_text(head + "\n".join(lines))
+    print(f"wrote the profile section of {path}")
 
 
 if __name__ == "__main__":

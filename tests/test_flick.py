@@ -448,9 +448,11 @@ def test_hook_resolution_study():
             assert np.max(np.abs(a - b)) < tol
 
 
-def _stiff_swimmer(scale, n_hook, n_flagellum, n_body):
-    """The swimmer with hook and flagellum `scale` x stiffer than Table I (EI, GJ, EA, GA)."""
-    fl = Flagellum(EI=scale * FL.EI, GJ=scale * FL.GJ, EA=scale * FL.EA, GA=scale * FL.GA)
+def _stiff_swimmer(scale, n_hook, n_flagellum, n_body, stretch=True):
+    """The swimmer with hook and flagellum `scale` x stiffer than Table I in EI and GJ, and
+    in EA and GA if `stretch`."""
+    st = scale if stretch else 1.0
+    fl = Flagellum(EI=scale * FL.EI, GJ=scale * FL.GJ, EA=st * FL.EA, GA=st * FL.GA)
     return F.flick_swimmer(
         flagellum=fl,
         hook=Hook(EI=scale * HOOK.EI, GJ=scale * HOOK.GJ),
@@ -546,9 +548,10 @@ def test_short_run_keeps_force_and_torque_balance(short_runs):
 
 @pytest.mark.slow
 def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
-    """Hook and flagellum 100x stiffer than Table I (EI, GJ, EA, GA), hook 10, flagellum 12,
-    body 100, 1.5 ms from a straight pre-twisted hook: over 0.5-1.5 ms the net displacement
-    and motor angle match `rigid_trajectory` from the run's state at 0.5 ms within 0.5%.
+    """Hook and flagellum 100x stiffer than Table I in EI and GJ (Table I EA, GA), hook 10,
+    flagellum 12, body 100, 1.5 ms from a straight pre-twisted hook: over 0.5-1.5 ms the net
+    displacement and motor angle match `rigid_trajectory` from the run's state at 0.5 ms
+    within 0.5% (measured +0.09% and +0.03% with 0.1 ms steps).
 
     The mean of `instantaneous`'s body speed at the saved states does not: the W-method's
     end-of-step state sits O(h^2) off the quasi-static shape of the stiff elastic modes, and
@@ -556,7 +559,7 @@ def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
     (measured -3.6% at 100x and -3.5% at 1000x EI, GJ with 0.1 ms steps). It is a property
     of evaluating the right-hand side at a saved state, not of the trajectory: 4x smaller
     steps (dt_max 25 us) shrink it more than 5x (measured -0.34%). ~4 min."""
-    m = _stiff_swimmer(100.0, 10, 12, 100)
+    m = _stiff_swimmer(100.0, 10, 12, 100, stretch=False)
     ts = np.linspace(0.0, 1.5e-3, 16)
     i0 = 5
     out = {}

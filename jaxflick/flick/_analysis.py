@@ -118,7 +118,9 @@ def _motor_rates(model, ts, ys):
 
 
 def motor_rate(model: FlickSwimmer, sol: FlickSolution):
-    """Motor rate psi_dot (T,) in rad/s, relative to the body, at the saved states."""
+    """Motor rate psi_dot (T,) in rad/s, relative to the body, at the saved states
+    (`instantaneous`, with its caveat at saved states; the mean rate over a window is the
+    motor angle turned, `unpack`'s psi, over the time)."""
     return np.asarray(_motor_rates(model, jnp.asarray(sol.ts), jnp.asarray(sol.ys)))
 
 
@@ -138,7 +140,12 @@ def balance_residual(model: FlickSwimmer, t, v):
     vanish for the free swimmer (the equations impose it; this recomputes it from the
     body point forces and the rod loads independently of the solve).
     """
-    st = instantaneous(model, t, jnp.asarray(v))
+    return np.asarray(_balance(model, jnp.asarray(t), jnp.asarray(v)))
+
+
+@eqx.filter_jit
+def _balance(model, t, v):
+    st = instantaneous(model, t, v)
     f = body_forces(model, st["x"], st["xi"], st["loads"])
     pts = model.body_points
     lo = st["loads"]
@@ -149,11 +156,8 @@ def balance_residual(model: FlickSwimmer, t, v):
         + jnp.sum(jnp.cross(st["x"], lo[:, :3]), 0)
     )
     fscale = jnp.linalg.norm(jnp.sum(jnp.abs(f), 0))
-    return np.array(
-        [
-            float(jnp.linalg.norm(force) / fscale),
-            float(jnp.linalg.norm(torque) / jnp.abs(model.motor_torque)),
-        ]
+    return jnp.stack(
+        [jnp.linalg.norm(force) / fscale, jnp.linalg.norm(torque) / jnp.abs(model.motor_torque)]
     )
 
 

@@ -165,7 +165,14 @@ def _solve_joint(model, mats, g, m):
 def instantaneous(model: FlickSwimmer, t, v, mats=None):
     """Everything at one instant, body axes: dict with `xi` (U (3) m/s, W (3) rad/s of the
     body), `psi_dot` (rad/s), `loads` (N+1, 6) rod loads on the fluid (node 0 includes the
-    joint), `elastic` (N+1, 6), `velocities` (N+1, 6), `body_forces` (n_b, 3), `x`, `q`."""
+    joint), `elastic` (N+1, 6), `velocities` (N+1, 6), `body_forces` (n_b, 3), `x`, `q`.
+
+    These are the right-hand side's velocities at the state v. At a state saved by
+    `simulate` they are not the trajectory's: the W-method ends each step O(h^2) off the
+    quasi-static shape of the stiff elastic modes, and the velocity there is stiffness x
+    offset, which does not vanish for a stiff rod (e.g. the body speed several % low with
+    0.1 ms steps, tests/test_flick.py). Mean speeds and rates come from the trajectory (net
+    displacement, motor angle turned)."""
     _, _, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     mats = hydro_matrices(model, x) if mats is None else mats
