@@ -3,7 +3,9 @@
 Fast: per-segment rods, stiffness schedules, hydrodynamics against the converged surface
 Stokeslet references of jaxflick.stokes (flagellum resistance, free rigid swimmer), the
 independent rigid-swimmer route against the Schur-complement route, force and torque
-balance, input errors. Slow: time integration (stable forward run, stiff limit).
+balance, the motor law, input errors, and two short coupled time integrations at a small
+resolution (the stiff limit against `rigid_trajectory`, the balance along a run). Slow:
+longer time integrations (stable forward run, stiff limit at a finer resolution, flicks).
 """
 
 import equinox as eqx
