@@ -190,7 +190,7 @@ def test_bad_input():
         F.run_flick(0.5, resolution="huge")
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_stable_forward_run_stiff_hook():
     """k_H = 1 (above k_H*): the hook deflection seeded at 2.9 deg stays below 6 deg over
     1 ms (~1 revolution), steps ~1/40 revolution, balance holds at every saved state."""
@@ -548,7 +548,7 @@ def test_short_run_keeps_force_and_torque_balance(short_runs):
     assert np.max(hook_angle) < 6.0
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
     """Hook and flagellum 100x stiffer than Table I in EI and GJ (Table I EA, GA), hook 10,
     flagellum 12, body 100, 1.5 ms from a straight pre-twisted hook: over 0.5-1.5 ms the net
