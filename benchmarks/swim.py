@@ -27,6 +27,7 @@ from scipy.integrate import solve_ivp
 
 from jaxflick import stability as st
 from jaxflick import swim
+from jaxflick.stability._critical import _scan_grid
 
 # ------------------------------------------------------------------ NumPy/SciPy reference
 
@@ -236,7 +237,7 @@ def main():
     res.k_h.block_until_ready()
     tj_total = time.perf_counter() - t0
     tj_warm = _timeit(lambda: st.critical_kh(sw).k_h.block_until_ready(), 1)
-    grid = np.asarray(st._scan_grid((0.25, 2.0), 10))
+    grid = np.asarray(_scan_grid((0.25, 2.0), 10))
     t0 = time.perf_counter()
     k_np = ref.critical(grid)
     tn = time.perf_counter() - t0

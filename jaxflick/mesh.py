@@ -3,7 +3,8 @@
 Frames and conventions (used by `jaxflick.stokes`, `jaxflick.rft` and the swimming code):
 
 * The flagellum is attached at the origin and its helix axis runs along +x. The centreline is the
-  tapered helix of Higdon (1979) (docs/references.md, "Shapes"), with s the *axial* coordinate:
+  tapered helix of Higdon (1979) (docs/references.md, "Shapes"; implemented once in
+  `jaxflick.geometry`, re-exported here), with s the *axial* coordinate:
 
       x = s,  y = R (1 - exp(-kE^2 s^2)) cos(k s),  z = h R (1 - exp(-kE^2 s^2)) sin(k s),
 
@@ -35,6 +36,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._validate import check_range
+from .geometry import HANDEDNESS as HANDEDNESS
+from .geometry import check_flagellum
+from .geometry import helix_axial_extent as helix_axial_extent
+from .geometry import helix_centreline as helix_centreline
 
 __all__ = [
     "HANDEDNESS",
@@ -48,117 +53,12 @@ __all__ = [
     "nearest_neighbour_distances",
 ]
 
-#: Handedness h of the flagellar helix: -1 left-handed (z = -R(...) sin(ks)), +1 right-handed.
-HANDEDNESS = -1
 #: Default gap (m) between the body pole and the attachment point: the hook length L_H.
 DEFAULT_GAP = 100e-9
 
-# Gauss-Legendre nodes/weights on [-1, 1] for the smooth, non-oscillating arclength integrands.
+# Gauss-Legendre nodes/weights on [-1, 1] for the smooth cap-area integrands.
 _GL_X, _GL_W = (jnp.asarray(v) for v in np.polynomial.legendre.leggauss(48))
 _NEWTON_STEPS = 30
-
-
-def _helix_params(flagellum):
-    k = 2 * jnp.pi / flagellum.pitch
-    return k, flagellum.taper * k, flagellum.helix_radius
-
-
-def _speed(x, k, ke, R):
-    """ds/dx = sqrt(1 + A'(x)^2 + k^2 A(x)^2), A = R(1 - exp(-ke^2 x^2)): the arclength rate."""
-    g = jnp.exp(-(ke**2) * x**2)
-    amp = R * (1 - g)
-    damp = 2 * R * ke**2 * x * g
-    return jnp.sqrt(1 + damp**2 + (k * amp) ** 2)
-
-
-def _arclength(x, k, ke, R):
-    """Contour length of the centreline from axial coordinate 0 to x (Gauss-Legendre, 48 nodes)."""
-    nodes = 0.5 * x * (_GL_X + 1)
-    return 0.5 * x * jnp.sum(_GL_W * _speed(nodes, k, ke, R))
-
-
-def _invert_arclength(sigma, k, ke, R):
-    """Axial coordinate x with arclength(x) = sigma (scalar sigma); differentiable in all inputs.
-
-    Fixed Newton iterations (no value-dependent Python loop) with gradients stopped, then one
-    Newton step with gradients on: at the converged point that step gives exactly the implicit-
-    function derivative dx/dtheta = -(d ell/d theta) / (d ell/dx).
-    """
-    ks, kes, Rs, ss = (jax.lax.stop_gradient(v) for v in (k, ke, R, sigma))
-    # ds/dx <= sqrt(1 + (kR)^2 + max A'^2); start from the untapered helix estimate.
-    x0 = ss / jnp.sqrt(1 + (ks * Rs) ** 2)
-
-    def step(_, x):
-        return x - (_arclength(x, ks, kes, Rs) - ss) / _speed(x, ks, kes, Rs)
-
-    x = jax.lax.fori_loop(0, _NEWTON_STEPS, step, x0)
-    x = jax.lax.stop_gradient(x)
-    return x - (_arclength(x, k, ke, R) - sigma) / _speed(x, k, ke, R)
-
-
-def _check_flagellum(flagellum):
-    for name in ("pitch", "helix_radius", "length", "taper", "filament_radius"):
-        check_range(f"flagellum.{name}", getattr(flagellum, name))
-
-
-@jax.jit
-def _axial_extent(flagellum):
-    k, ke, R = _helix_params(flagellum)
-    return _invert_arclength(flagellum.length, k, ke, R)
-
-
-def helix_axial_extent(flagellum):
-    """Axial extent s_max (m) of the tapered Higdon helix with contour length `flagellum.length`.
-
-    **Arguments:** `flagellum` (`jaxflick.Flagellum`; uses pitch, helix_radius, length, taper).
-
-    **Returns:** scalar s_max (m), about 3.97e-6 for Table I. Differentiable (jax.grad) in the
-    flagellum parameters through an implicit-function step (docs/references.md, "Shapes").
-    """
-    _check_flagellum(flagellum)
-    return _axial_extent(flagellum)
-
-
-def _centreline_at_axial(x, k, ke, R, handed):
-    g = jnp.exp(-(ke**2) * x**2)
-    amp = R * (1 - g)
-    damp = 2 * R * ke**2 * x * g
-    c, s = jnp.cos(k * x), jnp.sin(k * x)
-    pos = jnp.stack([x, amp * c, handed * amp * s], axis=-1)
-    dpos = jnp.stack(
-        [jnp.ones_like(x), damp * c - amp * k * s, handed * (damp * s + amp * k * c)], axis=-1
-    )
-    tangent = dpos / jnp.linalg.norm(dpos, axis=-1, keepdims=True)
-    return pos, tangent
-
-
-@jax.jit
-def _centreline(flagellum, sigma, handed):
-    k, ke, R = _helix_params(flagellum)
-    x = jax.vmap(_invert_arclength, (0, None, None, None))(sigma, k, ke, R)
-    return _centreline_at_axial(x, k, ke, R, handed)
-
-
-def helix_centreline(flagellum, n, *, handedness=None):
-    """Centreline of the tapered helix sampled uniformly in arclength, s = 0 (origin) to L.
-
-    **Arguments:** `flagellum` (`jaxflick.Flagellum`), `n` (number of points, static int >= 2),
-    `handedness` (-1 left-handed, +1 right-handed; default `HANDEDNESS` = -1, see module doc).
-
-    **Returns:** `(points, tangents, arclength)` with shapes (n, 3), (n, 3), (n,): positions (m)
-    with the attachment at the origin and the axis along +x, unit tangents d x / d s, and the
-    arclength s_i = i L / (n - 1). Differentiable in the flagellum parameters.
-    """
-    _check_flagellum(flagellum)
-    n = int(n)
-    if n < 2:
-        raise ValueError(f"n = {n} is invalid: the centreline needs n >= 2 points")
-    handed = HANDEDNESS if handedness is None else handedness
-    if handed not in (-1, 1):
-        raise ValueError(f"handedness = {handed!r} is invalid: it must be -1 or +1")
-    sigma = jnp.linspace(0.0, 1.0, n) * flagellum.length
-    pts, tan = _centreline(flagellum, sigma, float(handed))
-    return pts, tan, sigma
 
 
 def _ring_frame(tangent):
@@ -189,7 +89,7 @@ def helix_tube(flagellum, n_rings, n_per_ring, *, handedness=None, max_spacing_r
 
     **Raises:** `ValueError` when the spacing exceeds `max_spacing_ratio` * r.
     """
-    _check_flagellum(flagellum)
+    check_flagellum(flagellum)
     n_rings, n_per_ring = int(n_rings), int(n_per_ring)
     if n_rings < 2 or n_per_ring < 3:
         raise ValueError(

@@ -25,9 +25,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from . import mesh
+from . import geometry
 from ._validate import check_range
-from .stokes._resistance import _spheroid_coefficients
+from .stokes import spheroid_coefficients
 
 __all__ = ["drag_coefficients", "helix_resistance", "centreline_resistance", "loads_at_speed"]
 
@@ -75,24 +75,36 @@ def helix_resistance(flagellum, fluid, coefficients="gray-hancock"):
     }
 
 
-def centreline_resistance(flagellum, fluid, coefficients="gray-hancock", *, n=400):
+def centreline_resistance(flagellum, fluid, coefficients="gray-hancock", *, n=400, spin_drag=False):
     """6 x 6 local-drag (RFT) resistance of the tapered helix about the origin (package frame).
 
-    f(s) = [xi_par t t^T + xi_perp (I - t t^T)] u(s) integrated along the centreline of
-    `mesh.helix_centreline` (trapezoid rule, `n` points). [F; T] = R [U; Omega] on the fluid.
+    f(s) = G u(s), G = xi_par t t^T + xi_perp (I - t t^T), integrated along the centreline of
+    `geometry.helix_centreline` by the trapezoid rule in arclength:
+    R = int [[G, -G [x]_x], [[x]_x G, -[x]_x G [x]_x + xi_rot t t^T]] ds, with the filament's
+    spin drag xi_rot = 4 pi mu r^2 per length when `spin_drag` (else 0). No hydrodynamic
+    interaction along the filament: a cheap, differentiable stand-in for
+    `stokes.flagellum_resistance` (docs/references.md, "1D model of Son et al.").
+
+    **Arguments:** `flagellum`, `fluid`, `coefficients` ("gray-hancock" or "lighthill"),
+    `n` quadrature points (static, >= 16), `spin_drag` (static bool).
+
+    **Returns:** R (6, 6), [F; T] = R [U; Omega], F, T on the fluid.
     """
     _check_coefficients(coefficients)
+    if int(n) < 16:
+        raise ValueError(f"n = {n!r} is invalid: the RFT quadrature needs n >= 16 points")
+    n = int(n)
     xi_par, xi_perp = drag_coefficients(flagellum, fluid, coefficients)
-    pts, tan, s = mesh.helix_centreline(flagellum, n)
+    xi_rot = 4 * jnp.pi * fluid.viscosity * flagellum.filament_radius**2 if spin_drag else 0.0
+    pts, tan, s = geometry.helix_centreline(flagellum, n)
     w = jnp.full((n,), flagellum.length / (n - 1)).at[0].multiply(0.5).at[-1].multiply(0.5)
 
     def local(x, t, wi):
         tt = jnp.outer(t, t)
         c = xi_par * tt + xi_perp * (jnp.eye(3) - tt)
-        from .stokes._kernels import cross_matrix
-
-        k = jnp.concatenate([jnp.eye(3), -cross_matrix(x)], axis=1)  # (3, 6)
-        return wi * k.T @ c @ k
+        k = jnp.concatenate([jnp.eye(3), -geometry.cross_matrix(x)], axis=1)  # (3, 6)
+        spin = jnp.zeros((6, 6)).at[3:, 3:].set(xi_rot * tt)
+        return wi * (k.T @ c @ k + spin)
 
     return jnp.sum(jax.vmap(local)(pts, tan, w), axis=0)
 
@@ -110,7 +122,7 @@ def loads_at_speed(body, flagellum, fluid, speed, coefficients="gray-hancock"):
     """
     check_range("speed", speed, unit="m/s")
     h = helix_resistance(flagellum, fluid, coefficients)
-    zeta_b, _, t_par, _ = _spheroid_coefficients(body.a, body.b, fluid.viscosity)
+    zeta_b, _, t_par, _ = spheroid_coefficients(body.a, body.b, fluid.viscosity)
     omega = speed * (h["A"] + zeta_b) / h["B"]
     m_x = h["D"] * omega - h["B"] * speed
     body_rate = -m_x / t_par

@@ -36,6 +36,7 @@ import jax
 import jax.numpy as jnp
 
 from ._validate import check_finite, check_range, check_shape, is_concrete
+from .geometry import qmat, qmul
 
 __all__ = [
     "AbstractHookModel",
@@ -47,7 +48,6 @@ __all__ = [
     "axis_angles",
     "quaternion_from_axis",
     "quaternion_to_matrix",
-    "rft_flagellum_resistance",
     "simulate",
     "velocities",
 ]
@@ -56,30 +56,9 @@ _EX = jnp.array([1.0, 0.0, 0.0])
 
 
 # ----------------------------------------------------------------------------- rotations
-def _hat(v):
-    z = jnp.zeros_like(v[0])
-    return jnp.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])
-
-
-def _qmul(a, b):
-    """Hamilton product a (x) b of quaternions (w, x, y, z)."""
-    aw, av = a[0], a[1:]
-    bw, bv = b[0], b[1:]
-    return jnp.concatenate([jnp.array([aw * bw - av @ bv]), aw * bv + bw * av + jnp.cross(av, bv)])
-
-
 def quaternion_to_matrix(q):
-    """Rotation matrix (3, 3) of quaternion q (4,) = (w, x, y, z); q need not be normalized."""
-    w, x, y, z = q
-    n = q @ q
-    s = 2.0 / n
-    return jnp.array(
-        [
-            [1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
-            [s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)],
-            [s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)],
-        ]
-    )
+    """Rotation matrix (3, 3) of quaternion q (4,) = (w, x, y, z) (`geometry.qmat`; q / |q|)."""
+    return qmat(q)
 
 
 def _safe_norm(v, tiny=1e-300):
@@ -100,7 +79,7 @@ def quaternion_from_axis(r, spin=0.0):
     qa = jnp.array([1.0 + r[0], 0.0, -r[2], r[1]])
     qa = qa / jnp.sqrt(qa @ qa)
     qs = jnp.array([jnp.cos(spin / 2), jnp.sin(spin / 2), 0.0, 0.0])
-    return _qmul(qa, qs)
+    return qmul(qa, qs)
 
 
 def axis_angles(r):
@@ -211,44 +190,6 @@ class ExactHook(AbstractHookModel):
         return m.at[0].set(0.0)
 
 
-# ----------------------------------------------------------------------------- RFT resistance
-def rft_flagellum_resistance(flagellum, fluid, *, n: int = 400):
-    """Resistive-force-theory 6 x 6 of the rigid helical flagellum about the attachment point.
-
-    A cheap, differentiable alternative to `stokes.flagellum_resistance` (no hydrodynamic
-    interaction along the filament): the centreline `mesh.helix_centreline(flagellum, n)`
-    (own frame, axis +x, handedness as in `mesh`) with Gray-Hancock coefficients
-    xi_par = 2 pi mu / (ln(2P/r) - 1/2), xi_perp = 2 xi_par (docs/references.md, 1D model of Son
-    et al.), plus the filament's spin drag 4 pi mu r^2 per length, integrated by the
-    trapezoid rule in arclength:
-    R = int [[G, -G [x]], [[x] G, -[x] G [x] + xi_rot t t^T]] ds,
-    G = xi_par t t^T + xi_perp (I - t t^T).
-
-    **Arguments:** `flagellum` (`params.Flagellum`), `fluid` (`params.Fluid`), `n` points
-    (static, >= 16). **Returns:** (6, 6), [F; T] = R [U; Omega], F, T on the fluid.
-    """
-    from . import mesh
-
-    if int(n) < 16:
-        raise ValueError(f"n = {n!r} is invalid: the RFT quadrature needs n >= 16 points")
-    x, t, s = mesh.helix_centreline(flagellum, int(n))
-    mu = fluid.viscosity
-    xi_par = 2 * jnp.pi * mu / (jnp.log(2 * flagellum.pitch / flagellum.filament_radius) - 0.5)
-    xi_perp = 2 * xi_par
-    xi_rot = 4 * jnp.pi * mu * flagellum.filament_radius**2
-
-    def one(xk, tk):
-        tt = jnp.outer(tk, tk)
-        G = xi_par * tt + xi_perp * (jnp.eye(3) - tt)
-        H = _hat(xk)
-        return jnp.block([[G, -G @ H], [H @ G, -H @ G @ H + xi_rot * tt]])
-
-    blocks = jax.vmap(one)(x, t)
-    ds = jnp.diff(s)
-    w = jnp.concatenate([ds[:1] / 2, (ds[1:] + ds[:-1]) / 2, ds[-1:] / 2])
-    return jnp.einsum("k,kij->ij", w, blocks)
-
-
 # ----------------------------------------------------------------------------- swimmer
 class Swimmer(eqx.Module):
     """A rigid body + rigid flagellum swimmer joined by a hook (paper §II.C).
@@ -314,10 +255,10 @@ class Swimmer(eqx.Module):
         `body_method` ("stokeslet": `stokes.body_resistance`; "spheroid": the closed form
         `stokes.spheroid_resistance`; both about the pole, gap 0 unless `body_kwargs` says),
         `flagellum_method` ("stokeslet": `stokes.flagellum_resistance`; "rft":
-        `rft_flagellum_resistance`), keyword dicts passed on to the
-        resistance functions, `n_tip` points of `mesh.helix_centreline` (for the tip only).
+        `rft.centreline_resistance` with the filament's spin drag), keyword dicts passed on to the
+        resistance functions, `n_tip` points of `geometry.helix_centreline` (for the tip only).
         """
-        from . import mesh, stokes
+        from . import geometry, rft, stokes
 
         if body_method not in ("stokeslet", "spheroid"):
             raise ValueError(
@@ -335,10 +276,12 @@ class Swimmer(eqx.Module):
         else:
             Rc = stokes.body_resistance(body, fluid, **bk)
         if flagellum_method == "rft":
-            Rf = rft_flagellum_resistance(flagellum, fluid, **(flagellum_kwargs or {}))
+            Rf = rft.centreline_resistance(
+                flagellum, fluid, spin_drag=True, **(flagellum_kwargs or {})
+            )
         else:
             Rf = stokes.flagellum_resistance(flagellum, fluid, **(flagellum_kwargs or {}))
-        tip = mesh.helix_centreline(flagellum, n_tip)[0][-1]
+        tip = geometry.helix_centreline(flagellum, n_tip)[0][-1]
         return cls(
             body_resistance=Rc,
             flagellum_resistance=Rf,
@@ -423,8 +366,8 @@ def _time_field(sw, Rc, Rf, hk):
         q, b = y["q"], y["b"]
         V, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
         Om = Of - Oc
-        dq = 0.5 * _qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
-        db = 0.5 * _qmul(b, jnp.concatenate([jnp.zeros(1), Oc]))
+        dq = 0.5 * qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
+        db = 0.5 * qmul(b, jnp.concatenate([jnp.zeros(1), Oc]))
         B = quaternion_to_matrix(b)
         return {"q": dq, "b": db, "x": B @ V}
 

@@ -141,14 +141,3 @@ def test_bad_input():
         mesh.ellipsoid(float("nan"), 0.6e-6, 100)
     with pytest.raises(ValueError, match="n >= 12"):
         mesh.ellipsoid(1e-6, 1e-6, 5)
-
-
-def test_no_retrace_on_new_parameter_values():
-    mesh.helix_axial_extent(Flagellum())
-    mesh.helix_centreline(Flagellum(), 33)
-    n_a, n_c = mesh._axial_extent._cache_size(), mesh._centreline._cache_size()
-    for L in (3e-6, 5e-6):
-        mesh.helix_axial_extent(Flagellum(length=L, pitch=1.2e-6))
-        mesh.helix_centreline(Flagellum(length=L), 33)
-    assert mesh._axial_extent._cache_size() == n_a
-    assert mesh._centreline._cache_size() == n_c

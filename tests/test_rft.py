@@ -76,3 +76,17 @@ def test_linear_in_speed_and_differentiable():
         - float(rft.loads_at_speed(body, Flagellum(helix_radius=0.14e-6 - h), fl, 60e-6)["M_x"])
     ) / (2 * h)
     np.testing.assert_allclose(float(g), fd, rtol=1e-5)
+
+
+def test_spin_drag_adds_the_filament_rotation():
+    """spin_drag adds xi_rot int t t^T ds to the rotation block only: trace 4 pi mu r^2 L."""
+    f, fl = Flagellum(), Fluid()
+    r0 = np.asarray(rft.centreline_resistance(f, fl, n=64))
+    r1 = np.asarray(rft.centreline_resistance(f, fl, n=64, spin_drag=True))
+    d = r1 - r0
+    np.testing.assert_array_equal(d[:3], 0.0)
+    np.testing.assert_array_equal(d[:, :3], 0.0)
+    xi_rot = 4 * np.pi * float(fl.viscosity) * float(f.filament_radius) ** 2
+    np.testing.assert_allclose(np.trace(d), xi_rot * float(f.length), rtol=1e-12)
+    with pytest.raises(ValueError, match="n >= 16"):
+        rft.centreline_resistance(f, fl, n=8)

@@ -1,4 +1,4 @@
-"""Fast tests of jaxflick.rod: quaternions, base motions, stress-free helix, dissipation,
+"""Fast tests of jaxflick.rod: base motions, stress-free helix, dissipation,
 rigid-body limit, implicit vs explicit stepping, step size set by the motion."""
 
 import jax
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import jaxflick  # noqa: F401  (float64)
+from jaxflick import geometry as Q
 from jaxflick import rod as R
 from jaxflick.params import Flagellum
-from jaxflick.rod import _quat as Q
 
 FL = Flagellum()
 MU = 1e-3
@@ -26,22 +26,6 @@ def helix10():
 @pytest.fixture(scope="module")
 def coupling():
     return R.CentrelineCoupling(viscosity=MU, eps=EPS)
-
-
-def test_quaternion_helpers():
-    key = jax.random.PRNGKey(0)
-    p, q = Q.qnormalize(jax.random.normal(key, (2, 5, 4)))
-    np.testing.assert_allclose(Q.nlerp(p, q, 0.5), Q.slerp(p, q, 0.5), atol=1e-12)
-    r = Q.qmat(p)
-    np.testing.assert_allclose(
-        np.einsum("nji,njk->nik", r, r), np.broadcast_to(np.eye(3), r.shape), atol=1e-12
-    )
-    np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-12)
-    # spatial angular velocity of a steady rotation
-    w = jnp.array([0.3, -1.2, 2.0])
-    f = lambda t: Q.qmul(Q.qaxisangle(w / jnp.linalg.norm(w), jnp.linalg.norm(w) * t), p[0])
-    qq, qd = jax.jvp(f, (0.7,), (1.0,))
-    np.testing.assert_allclose(Q.omega_from_qdot(qq, qd), w, atol=1e-12)
 
 
 def test_base_motions_and_sampled_interpolation():

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import jaxflick  # noqa: F401
+from jaxflick import geometry
 from jaxflick import rod as R
 from jaxflick.params import Flagellum
 
@@ -168,7 +169,7 @@ def test_linear_theory_of_the_discrete_rod_converges_to_the_continuum():
 
 def _frame_angle_z(q):
     """Rotation about z (rad) of frames q (n, 4) whose d3 is near e_x."""
-    d3 = np.asarray(R._quat.qmat(q))[:, :, 2]
+    d3 = np.asarray(geometry.qmat(q))[:, :, 2]
     return np.arctan2(d3[:, 1], d3[:, 0])
 
 
@@ -195,7 +196,7 @@ def test_bending_relaxation_rate_matches_linear_theory(shear_factor):
     w0 = 5e-9 * np.sin(k0 * s) * np.exp(-((s - length / 2) ** 2) / (2 * (1.0e-6) ** 2))
     x0 = np.stack([s, w0, 0 * s], 1)
     tang = np.gradient(x0, s, axis=0)  # frames follow the (central-difference) tangent
-    frames = jax.vmap(lambda t: R._quat.qbetween(jnp.array([0, 0, 1.0]), t))(
+    frames = jax.vmap(lambda t: geometry.qbetween(jnp.array([0, 0, 1.0]), t))(
         jnp.asarray(tang / np.linalg.norm(tang, axis=1, keepdims=True))
     )
     th0 = _frame_angle_z(frames)

@@ -16,6 +16,8 @@ from helpers import central_difference, convergence_order, fd_jvp
 
 from jaxflick import stability as st
 from jaxflick import swim
+from jaxflick.stability._critical import _critical_loop, _kstar_diff, _scan_grid
+from jaxflick.stability._map import _revolution
 
 PAPER_KH_STAR = 0.552
 
@@ -83,7 +85,7 @@ def _perturbed_run(sw, fr, k, amp, n_rev):
     Rc, Rf, _ = sw._scaled()
     hk = sw.hook_model.prepare(jnp.asarray(k))
     # chart tangent of the orbit at the section: d c / d gamma by a tiny step of the map field
-    sol = st._revolution(
+    sol = _revolution(
         sw, Rc, Rf, hk, fr.c, 32, saveat=__import__("diffrax").SaveAt(ts=jnp.array([0.0, 1e-4]))
     )
     c1 = swim.quaternion_to_matrix(sol.ys["q"][1])[1:, 0]
@@ -152,8 +154,8 @@ def test_critical_kh_implicit_derivative_vs_fd(sw, crit):
         m = eqx_replace(sw, s)
         return st.critical_kh(m).k_h
 
-    grid = st._scan_grid((0.25, 2.0), 10)
-    dk = jax.jit(jax.jacfwd(lambda s: st._kstar_diff(eqx_replace(sw, s), grid)))(1.0)
+    grid = _scan_grid((0.25, 2.0), 10)
+    dk = jax.jit(jax.jacfwd(lambda s: _kstar_diff(eqx_replace(sw, s), grid)))(1.0)
     fd = central_difference(lambda s: float(kstar(s)), 1.0, rel_step=1e-4)
     print(f"\nd k*/d ln R_c: implicit {float(dk):.6f}, finite difference {float(fd):.6f}")
     np.testing.assert_allclose(dk, fd, rtol=1e-4)
@@ -190,8 +192,8 @@ def test_geometry_sensitivities_vs_fd():
     build, table1 = st.geometry_builder(swim.LinearHook("tangent"))
     names = ("body_length", "pitch")
     k0, sens = st.kh_sensitivities(build, {n: table1[n] for n in names})
-    grid = st._scan_grid((0.25, 2.0), 10)
-    kfun = jax.jit(lambda p: st._critical_loop(build(p), grid, 32, 1e-12, 1e-12, 30)[0])
+    grid = _scan_grid((0.25, 2.0), 10)
+    kfun = jax.jit(lambda p: _critical_loop(build(p), grid, 32, 1e-12, 1e-12, 30)[0])
     print(f"\nk* = {k0:.6f} (closed-form body + RFT flagellum, tangent hook)")
     for n in names:
         fd = central_difference(

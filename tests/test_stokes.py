@@ -256,3 +256,22 @@ def test_bad_input():
         stokes.solve(pts, eps, jnp.zeros(150), method="lu")
     with pytest.raises(ValueError, match="coarser than"):
         stokes.flagellum_resistance(Flagellum(), Fluid(), n_rings=50)
+
+
+def test_dense_resistance_value_and_forward_derivative():
+    """stokes.dense_resistance equals stokes.resistance, and its custom JVP equals a central
+    difference along a non-uniform stretch of the cloud and of the viscosity."""
+    pts, eps = _sphere(48)
+    e = jnp.full((pts.shape[0],), eps)
+    r = stokes.dense_resistance(pts, e, MU)
+    np.testing.assert_allclose(r, stokes.resistance(pts, e, MU), rtol=1e-10, atol=0)
+    stretch = jnp.array([1.3, 0.8, 1.0])
+
+    def f(s):
+        return stokes.dense_resistance(
+            pts * (1 + s * (stretch - 1)), e * (1 + 0.2 * s), MU * (1 + s)
+        )
+
+    _, dr = jax.jvp(f, (0.0,), (1.0,))
+    fd = central_difference(f, 0.0)
+    np.testing.assert_allclose(dr, fd, rtol=0, atol=1e-6 * float(np.abs(fd).max()))

@@ -14,7 +14,7 @@ from _standins import (
 from helpers import central_difference
 
 import jaxflick as jf
-from jaxflick import hook, stokes, swim
+from jaxflick import geometry, hook, rft, stokes, swim
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +48,9 @@ def test_standin_spheroid_matches_references_and_stokes():
 
 
 def test_rft_resistance_matches_standin_and_pushes(mats):
-    """swim.rft_flagellum_resistance (mesh centreline, trapezoid) vs the stand-in (Gauss)."""
+    """rft.centreline_resistance with spin drag (trapezoid) vs the stand-in (Gauss)."""
     _, Rf, tip = mats
-    R = swim.rft_flagellum_resistance(jf.Flagellum(), jf.Fluid())
+    R = rft.centreline_resistance(jf.Flagellum(), jf.Fluid(), spin_drag=True)
     d = np.sqrt(np.diag(np.asarray(Rf)))
     # compare in the scale-free form D^-1/2 R D^-1/2 (entries mix N s/m ... N m s)
     np.testing.assert_allclose(R / np.outer(d, d), Rf / np.outer(d, d), rtol=0, atol=5e-5)
@@ -165,7 +165,7 @@ def test_eq7_balances_and_equivariance(sw):
     # equivariance: rotate flagellum by alpha about x -> all vectors rotate by alpha
     a = 0.9
     qa = jnp.array([np.cos(a / 2), np.sin(a / 2), 0, 0])
-    v2 = swim.velocities(sw, 0.7, swim._qmul(qa, q))
+    v2 = swim.velocities(sw, 0.7, geometry.qmul(qa, q))
     Ra = swim.quaternion_to_matrix(qa)
     for f in ("V", "omega_body", "omega_flagellum", "hook_force", "hook_torque"):
         x1, x2 = np.asarray(Ra @ getattr(v, f)), np.asarray(getattr(v2, f))

@@ -86,7 +86,7 @@ def _main(args: argparse.Namespace) -> int:
         f"max arclength change {100 * float(np.max(np.abs(seg))):.3f}%"
     )
     if args.movie is not None:
-        from ..plots._rod import write_movie
+        from ..plots import write_movie
 
         rig = np.asarray(jnp.stack([R.rigid_state(rod, base, tt).x for tt in ts]))
         write_movie(args.movie, np.asarray(ts), np.asarray(sol.x), rig, title=f"k_H = {args.k_h}")

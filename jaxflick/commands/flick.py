@@ -141,7 +141,7 @@ def _main(args: argparse.Namespace) -> int:
         )
         print(f"wrote {args.json}")
     if args.movie is not None:
-        from ..plots._flick import write_run_movie
+        from ..plots import write_run_movie
 
         write_run_movie(args.movie, r, title=f"k_H = {args.k_h}")
         print(f"wrote {args.movie}")

@@ -44,7 +44,7 @@ def swimmer_window(sw, k_h, n_transient, spr=64, theta_ref_deg=THETA_REF_DEG, fi
     import jax.numpy as jnp
 
     from .. import swim
-    from ..rod._quat import qmul
+    from ..geometry import qmul
 
     tr = swim.simulate(sw, k_h, float(n_transient), samples_per_revolution=spr, throw=False)
     if not bool(tr.success):
@@ -142,7 +142,7 @@ def compute(quick: bool) -> dict:
 
 
 def run(out: Path, quick: bool) -> dict:
-    from ..plots._rod import fig4, write_movie
+    from ..plots import fig4, write_movie
 
     out = Path(out)
     res = compute(quick)

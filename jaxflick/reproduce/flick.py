@@ -56,7 +56,7 @@ def _summary(r, dur):
 def run(out: Path, quick: bool) -> dict:
     from ..flick import growth_rate, onset, run_flick
     from ..params import CellBody
-    from ..plots._flick import (
+    from ..plots import (
         fig_flick_deflection,
         fig_flick_reorientation,
         fig_flick_trajectory,

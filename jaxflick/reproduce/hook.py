@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import hook
 from .._io import save_figure
-from ..plots import _hook as plots
+from ..plots import fig2_hook_shape, fig6_linear_response, fig7_force_effect
 
 
 def _cmp(ours, paper, note):
@@ -31,13 +31,13 @@ def run(out: Path, quick: bool) -> dict:
     n_k7 = 12 if quick else 55
     dpi = 80 if quick else 150
 
-    save_figure(plots.fig2_hook_shape(), out / "fig2.png", dpi=dpi)
+    save_figure(fig2_hook_shape(), out / "fig2.png", dpi=dpi)
 
     inv_k = np.linspace(3.0 / n_u, 3.0, n_u)
     k6 = (2.0, 1.0, 0.67, 0.5, 0.4, 1 / 3)
-    save_figure(plots.fig6_linear_response(k6, n_fit=n_fit, inv_k=inv_k), out / "fig6.png", dpi=dpi)
+    save_figure(fig6_linear_response(k6, n_fit=n_fit, inv_k=inv_k), out / "fig6.png", dpi=dpi)
     k7 = np.linspace(0.2, 2.0, n_k7)
-    save_figure(plots.fig7_force_effect(k7), out / "fig7.png", dpi=dpi)
+    save_figure(fig7_force_effect(k7), out / "fig7.png", dpi=dpi)
 
     # Same batch as Fig 6 (re-uses its compilation); keep the 1/k_H grid part.
     dall = hook.linear_fit_data(np.concatenate([k6, 1.0 / inv_k]), n_fit=n_fit)

@@ -168,7 +168,7 @@ def _c(z):
 
 def run(out: pathlib.Path, quick: bool) -> dict:
     """Write fig3.png into `out` and return the summary entries (k_H*, multipliers, theta*)."""
-    from ..plots._stability import fig3
+    from ..plots import fig3
 
     out = pathlib.Path(out)
     d = compute(quick)

@@ -4,7 +4,8 @@ Public API: `Rod` (stiffness + stress-free reference), `helix_rod`, `straight_ro
 `rod_from_shape`; couplings `AbstractCoupling`, `CentrelineCoupling` (b, Olson et al. 2013),
 `SegmentCoupling` (a, the paper's cylinders); base motions `AbstractBaseMotion`,
 `BaseMotion` (sampled), `SteadyRotation`, `PrecessingRotation` (analytic); time stepping
-`simulate` (implicit adaptive, diffrax Kvaerno), `simulate_euler` (explicit reference);
+`simulate` (implicit adaptive, diffrax Kvaerno), `simulate_euler` (explicit reference),
+`ros2_solve` (the adaptive Rosenbrock stepper, shared with `jaxflick.flick`);
 diagnostics `velocities`, `endpoint_displacement`, `arclength_change`, `rigid_resistance`.
 """
 
@@ -29,9 +30,9 @@ from ._dynamics import total_load as total_load
 from ._dynamics import velocities as velocities
 from ._elastic import Rod as Rod
 from ._elastic import helix_rod as helix_rod
-from ._elastic import higdon_centreline as higdon_centreline
 from ._elastic import rod_from_shape as rod_from_shape
 from ._elastic import straight_rod as straight_rod
+from ._stepper import ros2_solve as ros2_solve
 
 __all__ = [
     "AbstractBaseMotion",
@@ -55,7 +56,7 @@ __all__ = [
     "velocities",
     "Rod",
     "helix_rod",
-    "higdon_centreline",
     "rod_from_shape",
     "straight_rod",
+    "ros2_solve",
 ]

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_finite, check_range, check_shape
-from ._quat import omega_from_qdot, qalign, qaxisangle, qmul, qnormalize
+from ..geometry import omega_from_qdot, qalign, qaxisangle, qmul, qnormalize
 
 _EX = np.array([1.0, 0.0, 0.0])
 _EZ = np.array([0.0, 0.0, 1.0])

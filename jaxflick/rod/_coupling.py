@@ -33,8 +33,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ..stokes._kernels import dipole, rotlet, stokeslet
-from ._quat import qmat
+from ..geometry import cross_matrix, qmat
+from ..stokes import dipole, rotlet, stokeslet
 
 
 class AbstractCoupling(eqx.Module):
@@ -150,7 +150,7 @@ class SegmentCoupling(AbstractCoupling):
         a = jnp.transpose(sk(p, p), (0, 2, 1, 3)).reshape(3 * n * ns, 3 * n * ns)
         a = a / self.viscosity
         eye = jnp.broadcast_to(jnp.eye(3), (n, ns, 3, 3))
-        ox = jax.vmap(jax.vmap(_cross_mat))(off)  # [r]_x
+        ox = jax.vmap(jax.vmap(cross_matrix))(off)  # [r]_x
         kblk = jnp.concatenate([eye, -ox], axis=-1)  # (n, ns, 3, 6): u_p = U - r x ... = U + W x r
         kmat = jnp.zeros((n, ns, 3, n, 6))
         kmat = kmat.at[jnp.arange(n), :, :, jnp.arange(n), :].set(kblk)
@@ -158,8 +158,3 @@ class SegmentCoupling(AbstractCoupling):
         res = kmat.T @ jnp.linalg.solve(a, kmat)
         res = 0.5 * (res + res.T)
         return jnp.linalg.inv(res)
-
-
-def _cross_mat(v):
-    z = jnp.zeros_like(v[0])
-    return jnp.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])

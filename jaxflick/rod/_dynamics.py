@@ -33,11 +33,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ..stokes._resistance import rigid_node_modes
+from ..geometry import qconj, qdot_from_omega, qmul, qnormalize, qrotate
+from ..stokes import rigid_node_modes
 from ._base import AbstractBaseMotion
 from ._coupling import AbstractCoupling
 from ._elastic import Rod
-from ._quat import qconj, qdot_from_omega, qmul, qnormalize, qrotate
 from ._stepper import ros2_solve
 
 UM = 1e-6  # state length unit (m)
@@ -171,7 +171,7 @@ def simulate(
     positions and absolute for quaternion components; the defaults give ~1/90 revolution
     steps and ~1% error on the endpoint displacement, 1e-4 gives ~0.2%), `dt0`
     first step (s), `dt_max` largest step (s), `solver` ("ros2": linearly implicit Rosenbrock
-    with JAX Jacobian, `_stepper.ros2_solve`; "kvaerno5"/"kvaerno3": diffrax ESDIRK with
+    with JAX Jacobian, `ros2_solve`; "kvaerno5"/"kvaerno3": diffrax ESDIRK with
     Newton, slower), `max_steps`, `loop` (ros2: "while", or "scan" for reverse-mode
     gradients), `jacobian` (ros2: "frozen" = mobility frozen in the Jacobian, a W-method
     Jacobian, ROS2 keeps order 2 for any Jacobian; "exact" = full jacfwd),

@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_finite, check_range, check_shape
-from ._quat import nlerp, qbetween, qdot_from_omega, qmat, qmul, qnormalize
+from ..geometry import helix_centreline, nlerp, qbetween, qdot_from_omega, qmat, qmul, qnormalize
 
 _CYC = ((1, 2), (2, 0), (0, 1))  # kappa_i uses (d^j, d^l) with (i, j, l) cyclic, 0-based
 
@@ -188,57 +188,19 @@ def rod_from_shape(points, tangents, *, EI, GJ, EA, GA, radius, length=None, fra
     )
 
 
-def higdon_centreline(flagellum, n: int, *, handed: str = "left", n_fine: int = 4000):
-    """Tapered helix (Higdon 1979) uniform in arclength: points, tangents, arclength.
-
-    x = a, y = R (1 - exp(-k_E^2 a^2)) cos(k a), z = -h R (1 - exp(-k_E^2 a^2)) sin(k a)
-    (h = +1 left-handed, -1 right-handed), k = 2 pi / P, k_E = taper k; axial coordinate a
-    solved so the contour length is L (docs/references.md, "Shapes"). Local fallback used when
-    `jaxflick.mesh.helix_centreline` is absent.
-
-    **Returns:** points (n, 3) m, unit tangents (n, 3), arclength (n,) m.
-    """
-    if n < 2:
-        raise ValueError(f"n = {n} invalid; need n >= 2")
-    if handed not in ("left", "right"):
-        raise ValueError(f"handed = {handed!r} invalid; valid: 'left', 'right'")
-    h = 1.0 if handed == "left" else -1.0
-    k = 2 * jnp.pi / flagellum.pitch
-    ke = flagellum.taper * k
-    rr = flagellum.helix_radius
-
-    def curve(a):
-        env = 1 - jnp.exp(-((ke * a) ** 2))
-        return jnp.stack([a, rr * env * jnp.cos(k * a), -h * rr * env * jnp.sin(k * a)], -1)
-
-    a = jnp.linspace(0.0, flagellum.length, n_fine)
-    tang = jax.vmap(jax.jacfwd(curve))(a)
-    speed = jnp.linalg.norm(tang, axis=1)
-    s = jnp.concatenate([jnp.zeros(1), jnp.cumsum(0.5 * (speed[1:] + speed[:-1]) * jnp.diff(a))])
-    target = jnp.linspace(0.0, flagellum.length, n)
-    ak = jnp.interp(target, s, a)
-    pts = jax.vmap(curve)(ak)
-    tk = jax.vmap(jax.jacfwd(curve))(ak)
-    tk = tk / jnp.linalg.norm(tk, axis=1, keepdims=True)
-    return pts, tk, target
-
-
 def helix_rod(flagellum, n_segments: int, *, handed: str = "left"):
     """Stress-free `Rod` on the flagellum's tapered helix with `n_segments` segments (Table I).
 
-    Uses `jaxflick.mesh.helix_centreline(flagellum, n)` when available, else the local
-    Higdon formula (`higdon_centreline`).
+    The centreline is `geometry.helix_centreline(flagellum, n_segments + 1)`; `handed` is
+    "left" (the flagellum's normal form, `geometry.HANDEDNESS`) or "right".
     """
     if int(n_segments) < 2:
         raise ValueError(f"n_segments = {n_segments} invalid; need >= 2")
-    pts = tan = None
-    try:
-        from ..mesh import helix_centreline
-
-        out = helix_centreline(flagellum, int(n_segments) + 1)
-        pts, tan = out[0], out[1]
-    except (ImportError, AttributeError):
-        pts, tan, _ = higdon_centreline(flagellum, int(n_segments) + 1, handed=handed)
+    if handed not in ("left", "right"):
+        raise ValueError(f"handed = {handed!r} invalid; valid: 'left', 'right'")
+    pts, tan, _ = helix_centreline(
+        flagellum, int(n_segments) + 1, handedness=-1 if handed == "left" else 1
+    )
     return rod_from_shape(
         pts,
         tan,

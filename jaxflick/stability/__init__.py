@@ -34,10 +34,6 @@ sensitivities), `_crosscheck` (line map, section points).
 
 from ._critical import GEOMETRY_PARAMETERS as GEOMETRY_PARAMETERS
 from ._critical import CriticalResult as CriticalResult
-from ._critical import _critical_loop as _critical_loop
-from ._critical import _kstar_diff as _kstar_diff
-from ._critical import _rho_minus_one as _rho_minus_one
-from ._critical import _scan_grid as _scan_grid
 from ._critical import critical_kh as critical_kh
 from ._critical import critical_kh_batch as critical_kh_batch
 from ._critical import geometry_builder as geometry_builder
@@ -48,9 +44,6 @@ from ._critical import stokeslet_resistances as stokeslet_resistances
 from ._crosscheck import line_map as line_map
 from ._crosscheck import section_points as section_points
 from ._map import FloquetResult as FloquetResult
-from ._map import _floquet_core as _floquet_core
-from ._map import _gamma_field as _gamma_field
-from ._map import _revolution as _revolution
 from ._map import fixed_point as fixed_point
 from ._map import floquet as floquet
 from ._map import precession_sweep as precession_sweep

@@ -226,12 +226,12 @@ def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 40
     """A differentiable `build(params) -> Swimmer` for `kh_sensitivities`.
 
     Closed-form spheroid body (`stokes.spheroid_resistance`, gap 0) and resistive-force-theory
-    flagellum (`swim.rft_flagellum_resistance`): both differentiable in the geometry (the
+    flagellum (`rft.centreline_resistance` with spin drag): both differentiable in the geometry (the
     Stokeslet matrices need concrete point counts). Parameters (SI): `GEOMETRY_PARAMETERS`;
     missing ones take Table I values. **Returns:** `(build, table1)`, table1 the default dict.
     """
     from .. import params as prm
-    from .. import stokes, swim
+    from .. import rft, stokes, swim
 
     b0, f0 = prm.CellBody(), prm.Flagellum()
     table1 = {
@@ -255,7 +255,7 @@ def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 40
         fluid = prm.Fluid()
         return swim.Swimmer(
             body_resistance=stokes.spheroid_resistance(body, fluid, gap=0.0),
-            flagellum_resistance=swim.rft_flagellum_resistance(flag, fluid, n=n_rft),
+            flagellum_resistance=rft.centreline_resistance(flag, fluid, n=n_rft, spin_drag=True),
             tip=jnp.zeros(3),
             motor_torque=motor_torque,
             hook_model=swim.LinearHook() if hook_model is None else hook_model,
@@ -300,11 +300,10 @@ def _stokeslet_resolution(n_body, n_rings, n_per_ring, eps_ratio):
     """Static mesh sizes (Python ints) and eps ratio; n_rings default: the Table I rule."""
     from .. import params as prm
     from .. import stokes
-    from ..stokes._swimmer import default_rings
 
     n_body = stokes.DEFAULT_N_BODY if n_body is None else int(n_body)
     n_per_ring = stokes.DEFAULT_N_PER_RING if n_per_ring is None else int(n_per_ring)
-    n_rings = default_rings(prm.Flagellum(), n_per_ring) if n_rings is None else int(n_rings)
+    n_rings = stokes.default_rings(prm.Flagellum(), n_per_ring) if n_rings is None else int(n_rings)
     eps_ratio = stokes.DEFAULT_EPS_RATIO if eps_ratio is None else float(eps_ratio)
     if n_body < 12 or n_rings < 2 or n_per_ring < 3:
         raise ValueError(
@@ -329,45 +328,6 @@ def _table1():
     }
 
 
-@jax.custom_jvp
-def _rigid_R(points, eps, viscosity):
-    """6 x 6 resistance about the origin of a Stokeslet point cloud (dense LU), as
-    `stokes.resistance(points, eps, viscosity)`, with an O(N^2) JVP rule.
-
-    R = mu K^T G^-1 K (G the dense Stokeslet matrix, K the rigid modes). Its derivative,
-    dR = dK^T X + X^T dK - X^T dG X / mu + (dmu / mu) R with X = mu G^-1 K, reuses the primal
-    factorization: dG and dK are exact forward-mode derivatives of `stokes.assemble` and
-    `stokes.rigid_modes`; differentiating through the LU factorization itself instead costs
-    O(N^3) per tangent (the `stokes` path, `derivative="direct"`).
-    """
-    return _rigid_R_primal(points, eps, viscosity)[0]
-
-
-def _rigid_R_primal(points, eps, viscosity):
-    from ..stokes._assembly import _assemble
-    from ..stokes._resistance import rigid_modes
-
-    K = rigid_modes(points, jnp.zeros(3))
-    lu = jax.scipy.linalg.lu_factor(_assemble(points, eps))
-    X = jax.scipy.linalg.lu_solve(lu, viscosity * K)
-    R = K.T @ X
-    return 0.5 * (R + R.T), X
-
-
-@_rigid_R.defjvp
-def _rigid_R_jvp(primals, tangents):
-    from ..stokes._assembly import _assemble
-    from ..stokes._resistance import rigid_modes
-
-    points, eps, mu = primals
-    dp, de, dmu = tangents
-    R, X = _rigid_R_primal(points, eps, mu)
-    _, dG = jax.jvp(_assemble, (points, eps), (dp, de))
-    _, dK = jax.jvp(lambda x: rigid_modes(x, jnp.zeros(3)), (points,), (dp,))
-    dR = dK.T @ X + X.T @ dK - X.T @ (dG @ X) / mu + (dmu / mu) * R
-    return R, 0.5 * (dR + dR.T)
-
-
 def _stokeslet_body_R(logp, n_body, eps_ratio, derivative="adjoint"):
     """Stokeslet body matrix (gap 0, about the pole) as a function of ln(length, width)."""
     from .. import params as prm
@@ -381,7 +341,7 @@ def _stokeslet_body_R(logp, n_body, eps_ratio, derivative="adjoint"):
             body, fluid, n=n_body, eps_ratio=eps_ratio, gap=0.0, cache=False
         )
     pts, e = stokes.body_points(body, n=n_body, eps_ratio=eps_ratio, gap=0.0)
-    return _rigid_R(pts, e, fluid.viscosity)
+    return stokes.dense_resistance(pts, e, fluid.viscosity)
 
 
 def _stokeslet_flag_R(logp, n_rings, n_per_ring, eps_ratio, derivative="adjoint"):
@@ -399,7 +359,7 @@ def _stokeslet_flag_R(logp, n_rings, n_per_ring, eps_ratio, derivative="adjoint"
     pts, e = stokes.flagellum_points(
         flag, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio
     )
-    return _rigid_R(pts, e, fluid.viscosity)
+    return stokes.dense_resistance(pts, e, fluid.viscosity)
 
 
 @functools.partial(jax.jit, static_argnames=("n_body", "eps_ratio", "derivative"))

@@ -13,14 +13,8 @@ import numpy as np
 import optimistix as optx
 
 from .._validate import check_range
-from ..swim import (
-    Swimmer,
-    _qmul,
-    _rates,
-    quaternion_from_axis,
-    quaternion_to_matrix,
-    simulate,
-)
+from ..geometry import qmat, qmul
+from ..swim import Swimmer, _rates, quaternion_from_axis, simulate
 
 _TWO_PI = 2 * jnp.pi
 
@@ -36,9 +30,9 @@ def section_orientation(c):
     u = jnp.array([-c[0], rx, 0.0])
     u = u / jnp.sqrt(u @ u)
     qa = quaternion_from_axis(r)
-    A = quaternion_to_matrix(qa)
+    A = qmat(qa)
     chi = jnp.arctan2(u @ A[:, 2], u @ A[:, 1])
-    return _qmul(qa, jnp.array([jnp.cos(chi / 2), jnp.sin(chi / 2), 0.0, 0.0]))
+    return qmul(qa, jnp.array([jnp.cos(chi / 2), jnp.sin(chi / 2), 0.0, 0.0]))
 
 
 def _gamma_field(sw, Rc, Rf, hk):
@@ -47,10 +41,10 @@ def _gamma_field(sw, Rc, Rf, hk):
         q = y["q"]
         _, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
         Om = Of - Oc
-        u = quaternion_to_matrix(q)[:, 1]
+        u = qmat(q)[:, 1]
         du = jnp.cross(Om, u)
         gdot = (u[1] * du[2] - u[2] * du[1]) / (u[1] ** 2 + u[2] ** 2)
-        dq = 0.5 * _qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
+        dq = 0.5 * qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
         return {"q": dq / gdot, "t": 1.0 / gdot}
 
     return f
@@ -76,7 +70,7 @@ def _revolution(sw, Rc, Rf, hk, c, n_steps, saveat=None):
 def _map(sw, Rc, Rf, hk, c, n_steps):
     sol = _revolution(sw, Rc, Rf, hk, c, n_steps)
     q = sol.ys["q"][-1]
-    return quaternion_to_matrix(q)[1:, 0], sol.ys["t"][-1]
+    return qmat(q)[1:, 0], sol.ys["t"][-1]
 
 
 @eqx.filter_jit
@@ -186,7 +180,7 @@ def _floquet_jit(swimmer, k_h, n_steps, rtol, atol, max_steps):
     grid = jnp.linspace(0.0, _TWO_PI, 4 * n_steps + 1)
     sol = _revolution(swimmer, Rc, Rf, hk, c, n_steps, saveat=diffrax.SaveAt(ts=grid))
     qs, ts = sol.ys["q"], sol.ys["t"]
-    rs = jax.vmap(lambda q: quaternion_to_matrix(q)[:, 0])(qs)
+    rs = jax.vmap(lambda q: qmat(q)[:, 0])(qs)
     # time average of r over the revolution (trapezoid in t)
     dt = jnp.diff(ts)
     rbar = jnp.sum(0.5 * (rs[1:] + rs[:-1]) * dt[:, None], axis=0) / ts[-1]

@@ -17,19 +17,23 @@ from ._kernels import cross_matrix as cross_matrix
 from ._kernels import dipole as dipole
 from ._kernels import rotlet as rotlet
 from ._kernels import stokeslet as stokeslet
+from ._resistance import dense_resistance as dense_resistance
 from ._resistance import is_spd as is_spd
 from ._resistance import resistance as resistance
 from ._resistance import rigid_forces as rigid_forces
 from ._resistance import rigid_modes as rigid_modes
+from ._resistance import rigid_node_modes as rigid_node_modes
 from ._resistance import rigid_velocities as rigid_velocities
 from ._resistance import shift_resistance as shift_resistance
 from ._resistance import sphere_resistance as sphere_resistance
+from ._resistance import spheroid_coefficients as spheroid_coefficients
 from ._resistance import spheroid_resistance as spheroid_resistance
 from ._swimmer import DEFAULT_EPS_RATIO as DEFAULT_EPS_RATIO
 from ._swimmer import DEFAULT_N_BODY as DEFAULT_N_BODY
 from ._swimmer import DEFAULT_N_PER_RING as DEFAULT_N_PER_RING
 from ._swimmer import body_points as body_points
 from ._swimmer import body_resistance as body_resistance
+from ._swimmer import default_rings as default_rings
 from ._swimmer import flagellum_points as flagellum_points
 from ._swimmer import flagellum_resistance as flagellum_resistance
 from ._swimmer import free_swimmer as free_swimmer
@@ -49,13 +53,17 @@ __all__ = [
     "cross_matrix",
     "resistance",
     "rigid_modes",
+    "rigid_node_modes",
+    "dense_resistance",
     "rigid_forces",
     "rigid_velocities",
     "shift_resistance",
     "sphere_resistance",
     "spheroid_resistance",
+    "spheroid_coefficients",
     "is_spd",
     "body_resistance",
+    "default_rings",
     "flagellum_resistance",
     "free_swimmer",
     "loads_at_speed",

@@ -18,15 +18,9 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from ..geometry import cross_matrix as cross_matrix
+
 _8PI = 8.0 * jnp.pi
-
-
-def cross_matrix(v):
-    """[v]_x, the matrix with [v]_x w = v x w."""
-    z = jnp.zeros_like(v[0])
-    return jnp.array(
-        [[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]],
-    )
 
 
 def stokeslet(xh, eps):

@@ -15,11 +15,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range, check_shape, is_concrete
-from ._assembly import _solve, check_points
-from ._kernels import cross_matrix
+from ..geometry import cross_matrix
+from ._assembly import _assemble, _solve, check_points
 
 __all__ = [
     "rigid_modes",
+    "rigid_node_modes",
+    "dense_resistance",
+    "spheroid_coefficients",
     "resistance",
     "rigid_forces",
     "rigid_velocities",
@@ -43,6 +46,43 @@ def rigid_node_modes(points, center):
     top = jax.vmap(lambda di: jnp.concatenate([jnp.eye(3), -cross_matrix(di)], axis=1))(d)
     bot = jnp.broadcast_to(jnp.concatenate([jnp.zeros((3, 3)), jnp.eye(3)], 1), top.shape)
     return jnp.concatenate([top, bot], axis=1).reshape(-1, 6)
+
+
+@jax.custom_jvp
+def dense_resistance(points, eps, viscosity):
+    """6 x 6 resistance about the origin of a Stokeslet point cloud (dense LU, no input checks),
+    with an O(N^2) forward-mode derivative.
+
+    R = mu K^T G^-1 K (G the dense Stokeslet matrix of `assemble`, K = `rigid_modes` about the
+    origin), symmetrized; the same matrix as `resistance(points, eps, viscosity)`. Its
+    derivative, dR = dK^T X + X^T dK - X^T dG X / mu + (dmu / mu) R with X = mu G^-1 K, reuses
+    the primal factorization: dG and dK are exact forward-mode derivatives of the assembly and
+    the rigid modes; differentiating through the LU factorization instead costs O(N^3) per
+    tangent.
+
+    **Arguments:** `points` (N, 3) m, `eps` (N,) m, `viscosity` (Pa s); all traced.
+    **Returns:** R (6, 6), [F; T] = R [U; Omega], F, T on the fluid.
+    """
+    return _dense_resistance_primal(points, eps, viscosity)[0]
+
+
+def _dense_resistance_primal(points, eps, viscosity):
+    K = rigid_modes(points, jnp.zeros(3))
+    lu = jax.scipy.linalg.lu_factor(_assemble(points, eps))
+    X = jax.scipy.linalg.lu_solve(lu, viscosity * K)
+    R = K.T @ X
+    return 0.5 * (R + R.T), X
+
+
+@dense_resistance.defjvp
+def _dense_resistance_jvp(primals, tangents):
+    points, eps, mu = primals
+    dp, de, dmu = tangents
+    R, X = _dense_resistance_primal(points, eps, mu)
+    _, dG = jax.jvp(_assemble, (points, eps), (dp, de))
+    _, dK = jax.jvp(lambda x: rigid_modes(x, jnp.zeros(3)), (points,), (dp,))
+    dR = dK.T @ X + X.T @ dK - X.T @ (dG @ X) / mu + (dmu / mu) * R
+    return R, 0.5 * (dR + dR.T)
 
 
 @functools.partial(jax.jit, static_argnames=("method",))
@@ -112,8 +152,9 @@ def sphere_resistance(radius, viscosity):
     return jnp.diag(jnp.stack([t, t, t, o, o, o]))
 
 
-def _spheroid_coefficients(a, b, mu):
-    """(F_par, F_perp, T_par, T_perp) of a prolate spheroid (Oberbeck 1876; Chwang & Wu 1975).
+def spheroid_coefficients(a, b, mu):
+    """(F_par, F_perp, T_par, T_perp) of a prolate spheroid (Oberbeck 1876; Chwang & Wu 1975):
+    translational (N s/m) and rotational (N m s) drag along and across the axis, semi-axes a >= b.
 
     e = sqrt(1 - b^2/a^2), L = ln((1+e)/(1-e)) (docs/references.md, "Closed-form checks"). For
     e < 1e-3 the sphere limit with its first correction is used (the formulas cancel there).
@@ -147,7 +188,7 @@ def spheroid_resistance(body, fluid, about=None, *, gap=None):
     gap = mesh.DEFAULT_GAP if gap is None else gap
     if is_concrete(gap):
         check_range("gap", gap, low_inclusive=True, unit="m")
-    fp, fn, tp, tn = _spheroid_coefficients(body.a, body.b, fluid.viscosity)
+    fp, fn, tp, tn = spheroid_coefficients(body.a, body.b, fluid.viscosity)
     rc = jnp.diag(jnp.stack([fp, fn, fn, tp, tn, tn]))
     if isinstance(about, str):
         if about != "center":
