@@ -27,6 +27,7 @@ from .params import CellBody as CellBody  # noqa: E402
 from .params import Flagellum as Flagellum  # noqa: E402
 from .params import Fluid as Fluid  # noqa: E402
 from .params import Hook as Hook  # noqa: E402
+from .params import Motor as Motor  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -40,6 +40,7 @@ from .geometry import HANDEDNESS as HANDEDNESS
 from .geometry import check_flagellum
 from .geometry import helix_axial_extent as helix_axial_extent
 from .geometry import helix_centreline as helix_centreline
+from .params import Hook
 
 __all__ = [
     "HANDEDNESS",
@@ -54,7 +55,7 @@ __all__ = [
 ]
 
 #: Default gap (m) between the body pole and the attachment point: the hook length L_H.
-DEFAULT_GAP = 100e-9
+DEFAULT_GAP = float(Hook().length)
 
 # Gauss-Legendre nodes/weights on [-1, 1] for the smooth cap-area integrands.
 _GL_X, _GL_W = (jnp.asarray(v) for v in np.polynomial.legendre.leggauss(48))

@@ -124,6 +124,46 @@ class Hook(eqx.Module):
         return self.EI / (jnp.abs(motor_torque) * self.length)
 
 
+class Motor(eqx.Module):
+    """The flagellar motor: `torque` (N m) and an optional torque-speed law (Hz).
+
+    **Sign convention (the one used by every module):** `torque` > 0 drives a forward run, the
+    paper's counter-clockwise rotation seen from behind the flagellum, which pushes the cell
+    body ahead. In the swimmer frame (body axis x, flagellum along +x, forward = -x; see
+    `jaxflick.mesh`) the motor then puts the hook torque M_M = -`torque` along x on the body
+    (`hook_torque_x`), so the flagellum spins about +x relative to the body; a negative
+    `torque` runs the motor backwards.
+
+    **Fields:** `torque` (N m, nonzero, |torque| <= 1e-16; default `MOTOR_TORQUE_TYPICAL`);
+    `knee_hz`, `zero_hz` (static, Hz, both or neither, 0 < knee_hz < zero_hz): the torque is
+    constant up to the knee speed and falls linearly to zero at `zero_hz` (rotation rate of
+    the motor in the driven sense). The rigid-flagellum model (`jaxflick.swim`) uses the
+    constant torque only.
+    """
+
+    torque: jnp.ndarray = _f(default=MOTOR_TORQUE_TYPICAL)
+    knee_hz: float | None = eqx.field(static=True, default=None)
+    zero_hz: float | None = eqx.field(static=True, default=None)
+
+    def __check_init__(self):
+        check_range("Motor.torque", jnp.abs(self.torque), low=0.0, high=1e-16, unit="N m")
+        if (self.knee_hz is None) != (self.zero_hz is None):
+            raise ValueError(
+                f"Motor.knee_hz = {self.knee_hz!r} and Motor.zero_hz = {self.zero_hz!r}: give "
+                "both (a torque-speed law) or neither (constant torque)"
+            )
+        if self.knee_hz is not None and not 0.0 < float(self.knee_hz) < float(self.zero_hz):
+            raise ValueError(
+                f"Motor.knee_hz = {self.knee_hz!r} Hz, Motor.zero_hz = {self.zero_hz!r} Hz are "
+                "invalid: need 0 < knee_hz < zero_hz"
+            )
+
+    @property
+    def hook_torque_x(self):
+        """M_M = -torque: the motor's torque on the body along the body axis x (N m)."""
+        return -self.torque
+
+
 class Fluid(eqx.Module):
     """Newtonian fluid: dynamic `viscosity` in Pa s (water at room temperature by default)."""
 

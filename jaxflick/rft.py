@@ -22,6 +22,8 @@ fluid positive along +x for a spin about +x); `centreline_resistance` gives the 
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import jax
 import jax.numpy as jnp
 
@@ -29,9 +31,52 @@ from . import geometry
 from ._validate import check_range
 from .stokes import spheroid_coefficients
 
-__all__ = ["drag_coefficients", "helix_resistance", "centreline_resistance", "loads_at_speed"]
+__all__ = [
+    "HelixResistance",
+    "RFTLoads",
+    "drag_coefficients",
+    "helix_resistance",
+    "centreline_resistance",
+    "loads_at_speed",
+]
 
 _COEFFICIENTS = ("gray-hancock", "lighthill")
+
+
+class HelixResistance(NamedTuple):
+    """Coefficients of the 1D model (`helix_resistance`), SI.
+
+    **Attributes:** `A` (N s/m), `B` (N s), `D` (N m s) of F = -A U + B omega,
+    T = B U - D omega; `psi` the pitch angle (rad); `xi_par`, `xi_perp` the drag coefficients
+    per length (N s/m^2).
+    """
+
+    A: jnp.ndarray
+    B: jnp.ndarray
+    D: jnp.ndarray
+    psi: jnp.ndarray
+    xi_par: jnp.ndarray
+    xi_perp: jnp.ndarray
+
+
+class RFTLoads(NamedTuple):
+    """Forward run of the 1D model at a given speed (`loads_at_speed`), SI.
+
+    **Attributes:** `F_x` (N, hook compression = zeta_b U); `M_x` (N m, = -M_M, D omega - B U);
+    `omega` (rad/s, flagellum in the lab frame, U (A + zeta_b) / B); `body_angular_velocity`
+    (rad/s, -M_x / T_par: the counter-rotation); `motor_rate` (rad/s, omega + |body rate|);
+    `zeta_b` (N s/m, body drag); `A`, `B`, `D` as `HelixResistance`.
+    """
+
+    F_x: jnp.ndarray
+    M_x: jnp.ndarray
+    omega: jnp.ndarray
+    body_angular_velocity: jnp.ndarray
+    motor_rate: jnp.ndarray
+    zeta_b: jnp.ndarray
+    A: jnp.ndarray
+    B: jnp.ndarray
+    D: jnp.ndarray
 
 
 def _check_coefficients(coefficients):
@@ -57,22 +102,22 @@ def helix_resistance(flagellum, fluid, coefficients="gray-hancock"):
 
     **Arguments:** `flagellum`, `fluid`, `coefficients` ("gray-hancock" or "lighthill").
 
-    **Returns:** dict `A`, `B`, `D`, `psi` (pitch angle, rad), `xi_par`, `xi_perp`. Uses the
-    untapered helix with the full contour length L (as the 1D model does).
+    **Returns:** `HelixResistance`. Uses the untapered helix with the full contour length L (as
+    the 1D model does).
     """
     _check_coefficients(coefficients)
     xi_par, xi_perp = drag_coefficients(flagellum, fluid, coefficients)
     R, L = flagellum.helix_radius, flagellum.length
     psi = jnp.arctan(2 * jnp.pi * R / flagellum.pitch)
     c, s = jnp.cos(psi), jnp.sin(psi)
-    return {
-        "A": (xi_par * c**2 + xi_perp * s**2) * L,
-        "B": (xi_perp - xi_par) * R * s * c * L,
-        "D": (xi_par * s**2 + xi_perp * c**2) * R**2 * L,
-        "psi": psi,
-        "xi_par": xi_par,
-        "xi_perp": xi_perp,
-    }
+    return HelixResistance(
+        A=(xi_par * c**2 + xi_perp * s**2) * L,
+        B=(xi_perp - xi_par) * R * s * c * L,
+        D=(xi_par * s**2 + xi_perp * c**2) * R**2 * L,
+        psi=psi,
+        xi_par=xi_par,
+        xi_perp=xi_perp,
+    )
 
 
 def centreline_resistance(flagellum, fluid, coefficients="gray-hancock", *, n=400, spin_drag=False):
@@ -115,25 +160,22 @@ def loads_at_speed(body, flagellum, fluid, speed, coefficients="gray-hancock"):
     **Arguments:** `body` (`CellBody`; drag zeta_b = Oberbeck F_par), `flagellum`, `fluid`,
     `speed` (m/s > 0), `coefficients` ("gray-hancock" or "lighthill").
 
-    **Returns:** dict `F_x` (N, hook compression = zeta_b U), `M_x` (N m, = -M_M,
-    D omega - B U), `omega` (rad/s, flagellum in the lab frame, U (A + zeta_b) / B),
-    `body_angular_velocity` (rad/s, -M_x / T_par: the counter-rotation), `motor_rate`
-    (omega + |body rate|), `zeta_b`, `A`, `B`, `D`.
+    **Returns:** `RFTLoads`.
     """
     check_range("speed", speed, unit="m/s")
     h = helix_resistance(flagellum, fluid, coefficients)
     zeta_b, _, t_par, _ = spheroid_coefficients(body.a, body.b, fluid.viscosity)
-    omega = speed * (h["A"] + zeta_b) / h["B"]
-    m_x = h["D"] * omega - h["B"] * speed
+    omega = speed * (h.A + zeta_b) / h.B
+    m_x = h.D * omega - h.B * speed
     body_rate = -m_x / t_par
-    return {
-        "F_x": zeta_b * speed,
-        "M_x": m_x,
-        "omega": omega,
-        "body_angular_velocity": body_rate,
-        "motor_rate": omega - body_rate,
-        "zeta_b": zeta_b,
-        "A": h["A"],
-        "B": h["B"],
-        "D": h["D"],
-    }
+    return RFTLoads(
+        F_x=zeta_b * speed,
+        M_x=m_x,
+        omega=omega,
+        body_angular_velocity=body_rate,
+        motor_rate=omega - body_rate,
+        zeta_b=zeta_b,
+        A=h.A,
+        B=h.B,
+        D=h.D,
+    )

@@ -29,14 +29,18 @@ At fixed k_h the dynamics are linear in M_M, which only sets tau.
 from __future__ import annotations
 
 import abc
+import math
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._validate import check_finite, check_range, check_shape, is_concrete
 from .geometry import qmat, qmul
+from .params import Motor
 
 __all__ = [
     "AbstractHookModel",
@@ -45,6 +49,8 @@ __all__ = [
     "Swimmer",
     "Trajectory",
     "Velocities",
+    "PrecessingWindow",
+    "precessing_window",
     "axis_angles",
     "quaternion_from_axis",
     "quaternion_to_matrix",
@@ -197,15 +203,17 @@ class Swimmer(eqx.Module):
     **Fields:** `body_resistance` (6, 6) R_c about the attachment point, body frame, SI;
     `flagellum_resistance` (6, 6) R_f about the attachment point, flagellum frame, SI;
     `tip` (3,) flagellum centreline end point in the flagellum frame (m; output only);
-    `motor_torque` M_M < 0 (N m; CCW rotation as in the paper); `hook_model`
-    (`LinearHook()` by default); `length_unit` (static, m) for the internal scaling.
-    All arrays are pytree leaves, so gradients flow through the resistance matrices.
+    `motor` (`params.Motor`, a forward run: torque > 0; its torque-speed law is not used by
+    this constant-torque model); `hook_model` (`LinearHook()` by default); `length_unit`
+    (static, m) for the internal scaling. All arrays are pytree leaves, so gradients flow
+    through the resistance matrices. `motor_torque` is the signed M_M = -motor.torque along x
+    (params.Motor's sign convention).
     """
 
     body_resistance: jnp.ndarray = eqx.field(converter=jnp.asarray)
     flagellum_resistance: jnp.ndarray = eqx.field(converter=jnp.asarray)
     tip: jnp.ndarray = eqx.field(converter=jnp.asarray, default=(4.0e-6, 0.0, 0.0))
-    motor_torque: jnp.ndarray = eqx.field(converter=jnp.asarray, default=-2000e-21)
+    motor: Motor = Motor()
     hook_model: AbstractHookModel = LinearHook()
     length_unit: float = eqx.field(static=True, default=1e-6)
 
@@ -215,14 +223,9 @@ class Swimmer(eqx.Module):
         check_shape("Swimmer.tip", self.tip, (3,))
         check_finite("Swimmer.body_resistance", self.body_resistance)
         check_finite("Swimmer.flagellum_resistance", self.flagellum_resistance)
-        check_range(
-            "Swimmer.motor_torque",
-            self.motor_torque,
-            low=-1e-12,
-            high=0.0,
-            high_inclusive=False,
-            unit="N m",
-        )
+        if not isinstance(self.motor, Motor):
+            raise ValueError(f"Swimmer.motor = {self.motor!r} is invalid: it must be a Motor")
+        check_range("Swimmer.motor.torque (a forward run)", self.motor.torque, unit="N m")
         for name in ("body_resistance", "flagellum_resistance"):
             R = getattr(self, name)
             if is_concrete(R):
@@ -233,6 +236,11 @@ class Swimmer(eqx.Module):
                         "be > 0 (resistance [F; T] = R [U; Omega] with F, T on the fluid)"
                     )
 
+    @property
+    def motor_torque(self):
+        """M_M = -motor.torque (N m): the motor's torque on the body along x (< 0 forward)."""
+        return self.motor.hook_torque_x
+
     @classmethod
     def from_params(
         cls,
@@ -241,7 +249,7 @@ class Swimmer(eqx.Module):
         fluid,
         hook_model: AbstractHookModel | None = None,
         *,
-        motor_torque=-2000e-21,
+        motor: Motor | None = None,
         body_method: str = "stokeslet",
         flagellum_method: str = "stokeslet",
         body_kwargs: dict | None = None,
@@ -251,7 +259,7 @@ class Swimmer(eqx.Module):
         """Build a Swimmer from Table I parameters with `jaxflick.stokes` resistance matrices.
 
         **Arguments:** `body` (`params.CellBody`), `flagellum` (`params.Flagellum`), `fluid`
-        (`params.Fluid`), `hook_model` (default `LinearHook()`), `motor_torque` (N m, < 0),
+        (`params.Fluid`), `hook_model` (default `LinearHook()`), `motor` (default `Motor()`),
         `body_method` ("stokeslet": `stokes.body_resistance`; "spheroid": the closed form
         `stokes.spheroid_resistance`; both about the pole, gap 0 unless `body_kwargs` says),
         `flagellum_method` ("stokeslet": `stokes.flagellum_resistance`; "rft":
@@ -286,7 +294,7 @@ class Swimmer(eqx.Module):
             body_resistance=Rc,
             flagellum_resistance=Rf,
             tip=tip,
-            motor_torque=motor_torque,
+            motor=Motor() if motor is None else motor,
             hook_model=LinearHook() if hook_model is None else hook_model,
         )
 
@@ -499,4 +507,74 @@ def _simulate_jit(
         spin_phase=spin,
         revolution_time=T * tau,
         success=sol.result == diffrax.RESULTS.successful,
+    )
+
+
+class PrecessingWindow(NamedTuple):
+    """The rigid swimmer's base motion up to the end of its precession window
+    (`precessing_window`); NumPy arrays, SI, lab frame.
+
+    **Attributes:** `t` (T,) s; `position` (T, 3) attachment point (m); `orientation` (T, 4)
+    flagellum orientation in the lab (quaternion body_q q); `precession_half_period` (s,
+    pi / |azimuth rate|; inf without precession); `revolution_time` (s); `theta_deg` (T,)
+    flagellum angle to the body axis (deg).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    orientation: np.ndarray
+    precession_half_period: float
+    revolution_time: float
+    theta_deg: np.ndarray
+
+
+def precessing_window(
+    swimmer: Swimmer,
+    k_h,
+    n_revolutions: float,
+    *,
+    samples_per_revolution: int = 64,
+    theta_ref_deg: float = 55.0,
+    fit_revs: int = 20,
+) -> PrecessingWindow:
+    """Rigid-swimmer trajectory from the aligned start up to the precession window's end,
+    with the precession rate fitted over its last revolutions (the prescribed base motion of
+    the flexible-flagellum runs, paper §III.B).
+
+    **Arguments:** `swimmer`, `k_h`, `n_revolutions` (length of the run, as `simulate`),
+    `samples_per_revolution`, `theta_ref_deg` (the window ends at the first sample with
+    theta >= this; the whole run if never reached), `fit_revs` (revolutions before the end
+    over which the azimuth rate is fitted by least squares).
+
+    **Returns:** `PrecessingWindow`, truncated at the window end.
+
+    **Raises:** `RuntimeError` when `simulate` stops early (step limit).
+    """
+    tr = simulate(
+        swimmer,
+        k_h,
+        float(n_revolutions),
+        samples_per_revolution=samples_per_revolution,
+        throw=False,
+    )
+    if not bool(tr.success):
+        raise RuntimeError(f"swim.simulate stopped early at k_H = {k_h}")
+    spr = samples_per_revolution
+    t = np.asarray(tr.t)
+    r = np.asarray(tr.r)
+    theta = np.degrees(np.asarray(tr.theta))
+    above = np.nonzero(theta >= theta_ref_deg)[0]
+    end = int(above[0]) + 1 if above.size else len(t)
+    fit = slice(max(0, end - int(fit_revs * spr)), end)
+    az = np.unwrap(np.arctan2(r[fit, 2], r[fit, 1]))
+    rate = abs(np.polyfit(t[fit], az, 1)[0])
+    half = math.pi / rate if rate > 0 else math.inf
+    qlab = np.asarray(qmul(jnp.asarray(tr.body_q), jnp.asarray(tr.q)))  # one vectorized call
+    return PrecessingWindow(
+        t[:end],
+        np.asarray(tr.position)[:end],
+        qlab[:end],
+        half,
+        float(tr.revolution_time),
+        theta[:end],
     )

@@ -48,3 +48,17 @@ def test_parameters_are_traced_leaves_no_retrace():
     assert float(f(jf.Hook(EI=2e-25))) == pytest.approx(1.0)
     out = jax.vmap(lambda e: jf.Hook(EI=e).k_h(2e-18))(jnp.array([1e-25, 2e-25]))
     assert out.shape == (2,)
+
+
+def test_motor_sign_convention_and_torque_speed_law():
+    m = jf.Motor()
+    assert float(m.torque) > 0  # a forward run
+    assert float(m.hook_torque_x) == -float(m.torque)  # M_M along the body axis x
+    assert jf.Motor(torque=-1e-18).torque < 0  # a backward run is allowed
+    with pytest.raises(ValueError, match="Motor.torque"):
+        jf.Motor(torque=0.0)
+    with pytest.raises(ValueError, match="both"):
+        jf.Motor(knee_hz=100.0)
+    with pytest.raises(ValueError, match="knee_hz < zero_hz"):
+        jf.Motor(knee_hz=300.0, zero_hz=200.0)
+    assert jf.Motor(knee_hz=100.0, zero_hz=300.0).zero_hz == 300.0

@@ -37,7 +37,7 @@ def test_abd_match_local_rft_of_nearly_untapered_helix(coef):
     h = rft.helix_resistance(f, Fluid(), coef)
     r = np.asarray(rft.centreline_resistance(f, Fluid(), coef, n=4000))
     np.testing.assert_allclose(
-        [r[0, 0], r[0, 3], r[3, 3]], [float(h["A"]), float(h["B"]), float(h["D"])], rtol=2e-2
+        [r[0, 0], r[0, 3], r[3, 3]], [float(h.A), float(h.B), float(h.D)], rtol=2e-2
     )
     assert r[0, 3] > 0  # left-handed helix spun about +x pushes fluid toward +x
 
@@ -47,33 +47,31 @@ def test_loads_force_balance():
     u = 70e-6
     out = rft.loads_at_speed(body, f, fl, u)
     zeta = float(stokes.spheroid_resistance(body, fl, "center")[0, 0])
-    np.testing.assert_allclose(float(out["F_x"]), zeta * u, rtol=1e-12)  # hook force = body drag
+    np.testing.assert_allclose(float(out.F_x), zeta * u, rtol=1e-12)  # hook force = body drag
     # force balance on the flagellum: thrust B omega - A U equals the body drag
-    thrust = float(out["B"] * out["omega"] - out["A"] * u)
-    np.testing.assert_allclose(thrust, float(out["F_x"]), rtol=1e-12)
-    np.testing.assert_allclose(
-        float(out["M_x"]), float(out["D"] * out["omega"] - out["B"] * u), rtol=1e-12
-    )
+    thrust = float(out.B * out.omega - out.A * u)
+    np.testing.assert_allclose(thrust, float(out.F_x), rtol=1e-12)
+    np.testing.assert_allclose(float(out.M_x), float(out.D * out.omega - out.B * u), rtol=1e-12)
     print(
-        f"1D model at 70 um/s: F_x = {float(out['F_x']) * 1e12:.3f} pN, "
-        f"M_x = {float(out['M_x']) * 1e21:.0f} pN nm (paper's 1D range over runs: 0.3-1.3 pN, "
+        f"1D model at 70 um/s: F_x = {float(out.F_x) * 1e12:.3f} pN, "
+        f"M_x = {float(out.M_x) * 1e21:.0f} pN nm (paper's 1D range over runs: 0.3-1.3 pN, "
         "300-1200 pN nm)"
     )
-    assert 0.3e-12 < float(out["F_x"]) < 1.3e-12 and 300e-21 < float(out["M_x"]) < 1300e-21
+    assert 0.3e-12 < float(out.F_x) < 1.3e-12 and 300e-21 < float(out.M_x) < 1300e-21
 
 
 def test_linear_in_speed_and_differentiable():
     body, f, fl = CellBody(), Flagellum(), Fluid()
     a = rft.loads_at_speed(body, f, fl, 30e-6, "lighthill")
     b = rft.loads_at_speed(body, f, fl, 60e-6, "lighthill")
-    np.testing.assert_allclose(float(b["M_x"]), 2 * float(a["M_x"]), rtol=1e-12)
-    g = jax.grad(lambda R: rft.loads_at_speed(body, Flagellum(helix_radius=R), fl, 60e-6)["M_x"])(
+    np.testing.assert_allclose(float(b.M_x), 2 * float(a.M_x), rtol=1e-12)
+    g = jax.grad(lambda R: rft.loads_at_speed(body, Flagellum(helix_radius=R), fl, 60e-6).M_x)(
         0.14e-6
     )
     h = 1e-12
     fd = (
-        float(rft.loads_at_speed(body, Flagellum(helix_radius=0.14e-6 + h), fl, 60e-6)["M_x"])
-        - float(rft.loads_at_speed(body, Flagellum(helix_radius=0.14e-6 - h), fl, 60e-6)["M_x"])
+        float(rft.loads_at_speed(body, Flagellum(helix_radius=0.14e-6 + h), fl, 60e-6).M_x)
+        - float(rft.loads_at_speed(body, Flagellum(helix_radius=0.14e-6 - h), fl, 60e-6).M_x)
     ) / (2 * h)
     np.testing.assert_allclose(float(g), fd, rtol=1e-5)
 

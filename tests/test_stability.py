@@ -106,14 +106,14 @@ def test_line_map_and_direct_evolution_agree_with_multipliers(sw, flo, k):
     n_rev = 40.0 if k == 1.0 else 25.0
     tr, tangent = _perturbed_run(sw, fr, k, 1e-6, n_rev)
     lm = st.line_map(tr, fr.c, tangent, window=2e-3)
-    mu = np.sort_complex(lm["mu"])
+    mu = np.sort_complex(lm.mu)
     lam = np.sort_complex(np.asarray(fr.multipliers))
     print(
-        f"\nk_H = {k}: line map mu = {mu}, |g~| = {lm['g_tilde']:.5f}; Floquet {lam}, "
-        f"|lambda| = {float(fr.spectral_radius):.5f} ({lm['zeta'].size} crossings)"
+        f"\nk_H = {k}: line map mu = {mu}, |g~| = {lm.g_tilde:.5f}; Floquet {lam}, "
+        f"|lambda| = {float(fr.spectral_radius):.5f} ({lm.zeta.size} crossings)"
     )
     np.testing.assert_allclose(mu, lam, atol=2e-3)
-    assert (lm["g_tilde"] < 1) == (float(fr.spectral_radius) < 1)
+    assert (lm.g_tilde < 1) == (float(fr.spectral_radius) < 1)
     # (b) section points of the time integration = return-map iterates
     pts = st.section_points(tr)
     x = np.asarray(tr.r[0, 1:])

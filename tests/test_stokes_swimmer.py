@@ -13,12 +13,12 @@ SMALL_FLAG = Flagellum(length=1.5e-6)
 def test_pusher_and_linearity():
     out1 = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), 1.0, cache=False, **SMALL)
     out3 = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, Fluid(), 3.0, cache=False, **SMALL)
-    assert float(out1["velocity"][0]) < 0  # swims toward -x: the body leads, flagellum pushes
-    assert float(out1["F_x"]) > 0  # hook compressed
-    assert float(out1["M_x"]) > 0 and float(out1["M_M"]) < 0  # M_M < 0 drives +x spin
-    assert float(out1["angular_velocity"][0]) < 0  # body counter-rotates
+    assert float(out1.velocity[0]) < 0  # swims toward -x: the body leads, flagellum pushes
+    assert float(out1.F_x) > 0  # hook compressed
+    assert float(out1.M_x) > 0 and float(out1.M_M) < 0  # M_M < 0 drives +x spin
+    assert float(out1.angular_velocity[0]) < 0  # body counter-rotates
     for k in ("velocity", "angular_velocity", "hook_force", "hook_torque"):
-        np.testing.assert_allclose(out3[k], 3 * out1[k], rtol=1e-12)
+        np.testing.assert_allclose(getattr(out3, k), 3 * getattr(out1, k), rtol=1e-12)
 
 
 def test_force_and_torque_free_against_eq7_without_interaction():
@@ -35,20 +35,20 @@ def test_force_and_torque_free_against_eq7_without_interaction():
     e = np.array([0, 0, 0, 1.0, 0, 0])
     v = -np.linalg.solve(rc + rf, rf @ e)
     full = stokes.free_swimmer(SMALL_BODY, SMALL_FLAG, fl, 1.0, cache=False, **SMALL)
-    ratio_u = float(full["velocity"][0]) / v[0]
+    ratio_u = float(full.velocity[0]) / v[0]
     ft_noint = rf @ (v + e)
-    ratio_m = float(full["M_x"]) / ft_noint[3]
+    ratio_m = float(full.M_x) / ft_noint[3]
     print(f"full / no-interaction: U_x {ratio_u:.3f}, M_x {ratio_m:.3f}")
     assert 0.7 < ratio_u < 1.3 and 0.7 < ratio_m < 1.3
-    np.testing.assert_allclose(full["R_total"], full["R_total"].T, rtol=1e-12)
-    assert stokes.is_spd(full["R_total"])
+    np.testing.assert_allclose(full.R_total, full.R_total.T, rtol=1e-12)
+    assert stokes.is_spd(full.R_total)
 
 
 def test_phase_dependence_small():
     out = stokes.loads_at_speed(
         SMALL_BODY, SMALL_FLAG, Fluid(), 50e-6, phases=(0.0, np.pi / 2, np.pi), cache=False, **SMALL
     )
-    spread = np.asarray(out["phase_spread"])
+    spread = np.asarray(out.phase_spread)
     print(f"phase spread (max-min)/mean of speed, F_x, M_x per unit omega: {spread}")
     assert np.all(spread < 0.01)
 
@@ -70,16 +70,16 @@ def mean_swimmer_report(speed=70e-6, **kw):
     gh = rft.loads_at_speed(body, flag, fluid, speed, "gray-hancock")
     li = rft.loads_at_speed(body, flag, fluid, speed, "lighthill")
     rep = {
-        "F_x_pN": float(ours["F_x"]) * 1e12,
-        "M_x_pNnm": float(ours["M_x"]) * 1e21,
-        "M_over_F_um": float(ours["M_x"] / ours["F_x"]) * 1e6,
-        "um_per_motor_turn": float(ours["distance_per_motor_turn"]) * 1e6,
-        "um_per_flagellar_turn": float(ours["distance_per_flagellar_turn"]) * 1e6,
-        "F_ratio_gh": float(ours["F_x"] / gh["F_x"]),
-        "M_ratio_gh": float(ours["M_x"] / gh["M_x"]),
-        "F_ratio_lighthill": float(ours["F_x"] / li["F_x"]),
-        "M_ratio_lighthill": float(ours["M_x"] / li["M_x"]),
-        "rft_um_per_turn_gh": float(speed / (gh["omega"] / (2 * np.pi))) * 1e6,
+        "F_x_pN": float(ours.F_x) * 1e12,
+        "M_x_pNnm": float(ours.M_x) * 1e21,
+        "M_over_F_um": float(ours.M_x / ours.F_x) * 1e6,
+        "um_per_motor_turn": float(ours.distance_per_motor_turn) * 1e6,
+        "um_per_flagellar_turn": float(ours.distance_per_flagellar_turn) * 1e6,
+        "F_ratio_gh": float(ours.F_x / gh.F_x),
+        "M_ratio_gh": float(ours.M_x / gh.M_x),
+        "F_ratio_lighthill": float(ours.F_x / li.F_x),
+        "M_ratio_lighthill": float(ours.M_x / li.M_x),
+        "rft_um_per_turn_gh": float(speed / (gh.omega / (2 * np.pi))) * 1e6,
     }
     return rep
 
@@ -116,7 +116,7 @@ def test_loads_gradient_vs_finite_difference():
         body = CellBody(length=length, width=0.6e-6)
         flag = Flagellum(length=0.8e-6, helix_radius=radius)
         out = stokes.loads_at_speed(body, flag, Fluid(), 50e-6, n_body=80, n_rings=52, cache=False)
-        return jnp.stack([out["F_x"], out["M_x"]])
+        return jnp.stack([out.F_x, out.M_x])
 
     l0, r0 = 1.6e-6, 0.14e-6
     gl, gr = jax.jacfwd(loads, argnums=(0, 1))(jnp.asarray(l0), jnp.asarray(r0))

@@ -199,8 +199,11 @@ def test_velocity_gradient_through_resistance(mats):
 
 def test_swimmer_validation(mats):
     Rc, Rf, tip = mats
-    with pytest.raises(ValueError, match="motor_torque"):
-        swim.Swimmer(Rc, Rf, tip, motor_torque=2e-18)
+    with pytest.raises(ValueError, match="forward run"):
+        swim.Swimmer(Rc, Rf, tip, motor=jf.Motor(torque=-2e-18))
+    # params.Motor's sign convention: torque > 0 is a forward run, M_M = -torque along x
+    sw = swim.Swimmer(Rc, Rf, tip, motor=jf.Motor(torque=3e-18))
+    assert float(sw.motor_torque) == -3e-18
     with pytest.raises(ValueError, match="body_resistance"):
         swim.Swimmer(Rc[:5], Rf, tip)
     with pytest.raises(ValueError, match="flagellum_resistance"):

@@ -47,9 +47,8 @@ def _main(args: argparse.Namespace) -> int:
     import jax.numpy as jnp
     import numpy as np
 
-    from .. import params
+    from .. import params, swim
     from .. import rod as R
-    from ..reproduce.flexible import swimmer_window
     from ..reproduce.stability import build_swimmer
 
     if not (0 < args.k_h < 100):
@@ -62,7 +61,7 @@ def _main(args: argparse.Namespace) -> int:
         raise ValueError(f"--movie = {args.movie} invalid; the suffix must be .gif or .mp4")
     flag, fluid = params.Flagellum(), params.Fluid()
     sw, _ = build_swimmer(args.quick)
-    t, xb, qb, half, t_rev, _ = swimmer_window(sw, args.k_h, args.transient)
+    t, xb, qb, half, t_rev, _ = swim.precessing_window(sw, args.k_h, args.transient)
     dur = min(half if np.isfinite(half) else 2 * t_rev, args.max_revolutions * t_rev)
     # the window (plus a 2-revolution margin) must lie inside the rigid trajectory, which
     # ends where the rigid tilt reaches the linear hook's limit (as the `flexible` stage)

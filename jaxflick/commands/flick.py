@@ -28,12 +28,15 @@ def register(subparsers):
         default=None,
         help="stiffen the hook toward this k_H (winding, EI_u -> EI_w); default: constant",
     )
-    p.add_argument("--t-wind", type=float, default=0.0, help="winding starts at (s; 0)")
-    p.add_argument("--tau", type=float, default=5e-3, help="winding time constant (s; 5e-3)")
-    p.add_argument("--duration", type=float, default=10e-3, help="simulated time (s; 10e-3)")
+    p.add_argument("--t-wind", type=float, default=0.0, help="winding starts at (ms; 0)")
+    p.add_argument("--tau", type=float, default=5.0, help="winding time constant (ms; 5)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time (ms; 10)")
     p.add_argument("--frames", type=int, default=41, help="saved states (>= 3; 41)")
     p.add_argument(
-        "--motor-torque", type=float, default=2000e-21, help="motor torque (N m; 2000e-21)"
+        "--motor-torque",
+        type=float,
+        default=2000.0,
+        help="motor torque (pN nm; > 0 a forward run, params.Motor's convention; 2000)",
     )
     p.add_argument(
         "--motor-knee-hz",
@@ -55,8 +58,8 @@ def register(subparsers):
     p.add_argument(
         "--tilt", type=float, default=0.05, help="initial hook deflection (rad, [0, pi/2]; 0.05)"
     )
-    p.add_argument("--body-length", type=float, default=None, help="body length (m; Table I)")
-    p.add_argument("--body-width", type=float, default=None, help="body width (m; Table I)")
+    p.add_argument("--body-length", type=float, default=None, help="body length (um; Table I)")
+    p.add_argument("--body-width", type=float, default=None, help="body width (um; Table I)")
     p.add_argument(
         "--resolution",
         choices=("quick", "default", "fine"),
@@ -83,20 +86,20 @@ def _main(args: argparse.Namespace) -> int:
     body = CellBody()
     if args.body_length is not None or args.body_width is not None:
         body = CellBody(
-            length=body.length if args.body_length is None else args.body_length,
-            width=body.width if args.body_width is None else args.body_width,
+            length=body.length if args.body_length is None else args.body_length * 1e-6,
+            width=body.width if args.body_width is None else args.body_width * 1e-6,
         )
     r = run_flick(
         args.k_h,
-        duration=args.duration,
+        duration=args.duration * 1e-3,
         n_save=args.frames,
-        motor_torque=args.motor_torque,
+        motor_torque=args.motor_torque * 1e-21,
         motor_knee_hz=None if args.constant_torque else args.motor_knee_hz,
         motor_zero_hz=None if args.constant_torque else args.motor_zero_hz,
         tilt=args.tilt,
         wound_k_h=args.wound_k_h,
-        t_wind=args.t_wind,
-        tau=args.tau,
+        t_wind=args.t_wind * 1e-3,
+        tau=args.tau * 1e-3,
         body=body,
         resolution=args.resolution,
         progress=True,
@@ -119,7 +122,7 @@ def _main(args: argparse.Namespace) -> int:
     )
     if np.isfinite(r["stop_time"]):
         print(
-            f"the run ended at {1e3 * r['stop_time']:.2f} ms of {1e3 * args.duration:.2f}: the rod "
+            f"the run ended at {1e3 * r['stop_time']:.2f} ms of {args.duration:.2f}: the rod "
             "left the model's validity there (a kink or a contact the penalty did not hold)"
         )
     if args.json is not None:

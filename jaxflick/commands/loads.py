@@ -53,14 +53,14 @@ def _main(args: argparse.Namespace) -> int:
     )
     print(f"{'model':<28}{'F_x (pN)':>10}{'M_x (pN nm)':>14}{'rotation (Hz)':>15}")
     print(
-        f"{'regularized Stokeslets':<28}{float(ours['F_x']) * 1e12:>10.3f}"
-        f"{float(ours['M_x']) * 1e21:>14.1f}{float(ours['omega']) / (2 * np.pi):>15.1f}"
+        f"{'regularized Stokeslets':<28}{float(ours.F_x) * 1e12:>10.3f}"
+        f"{float(ours.M_x) * 1e21:>14.1f}{float(ours.omega) / (2 * np.pi):>15.1f}"
     )
     for coef in ("gray-hancock", "lighthill"):
         r = rft.loads_at_speed(body, flag, fluid, u, coef)
         print(
-            f"{'1D model (' + coef + ')':<28}{float(r['F_x']) * 1e12:>10.3f}"
-            f"{float(r['M_x']) * 1e21:>14.1f}{float(r['omega']) / (2 * np.pi):>15.1f}"
+            f"{'1D model (' + coef + ')':<28}{float(r.F_x) * 1e12:>10.3f}"
+            f"{float(r.M_x) * 1e21:>14.1f}{float(r.omega) / (2 * np.pi):>15.1f}"
         )
     print("rotation: Stokeslet = flagellum relative to body; 1D = flagellum in the lab frame")
     return 0

@@ -125,7 +125,7 @@ def force_effect(
     motor_torque=MOTOR_TORQUE_TYPICAL,
     m=FIG7_M,
     force=FIG7_FORCE,
-    length=100e-9,
+    length=None,
     n_steps: int = 512,
 ) -> dict:
     """Effect of the force F_0 on the hook end angles, against the moment alone (Fig 7).
@@ -134,7 +134,7 @@ def force_effect(
     force (theta_MF, phi_MF), moment only (theta_M, phi_M), force only (theta_F, phi_F).
 
     **Arguments:** `k_h` > 0 (array), `motor_torque` M_M (N m), `m` = M_app/M_M, `force` F_0
-    (N, shape (3,)), `length` L_H (m), `n_steps` RK4 steps.
+    (N, shape (3,)), `length` L_H (m; default `Hook().length`), `n_steps` RK4 steps.
 
     **Returns:** dict of arrays of the shape of `k_h`: `theta_MF`, `theta_M`, `theta_F`,
     `phi_MF`, `phi_M`, `phi_F` (rad); `pct_theta` = 100 (theta_MF - theta_M)/theta_M and
@@ -144,6 +144,7 @@ def force_effect(
     |x(L_H) - L_H x| / L_H (end displacement in units of L_H) with and without the force.
     """
     check_k_h(k_h)
+    length = Hook().length if length is None else length
     check_range("length", length, low=0.0, unit="m")
     check_finite("m", m)
     k_h = jnp.asarray(k_h, dtype=jnp.float64)

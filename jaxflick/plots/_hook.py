@@ -1,8 +1,7 @@
 """Hook figures: Fig 2 (deformed hook and end angles), Fig 6 (linear response), Fig 7 (force).
 
-Each function computes what it shows with `jaxflick.hook` and returns a
-`matplotlib.figure.Figure` (no pyplot). Sizes are keyword arguments so tests can draw small
-versions.
+Each function draws data computed by `jaxflick.hook` (passed in) and returns a
+`matplotlib.figure.Figure` (no pyplot).
 """
 
 from __future__ import annotations
@@ -10,19 +9,20 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import hook
+from ..hook import angles_from_direction
 
 
-def fig2_hook_shape(k_h=0.5, m=0.5, *, force=(0.0, 0.0, 0.0), motor_sign=1.0, n_save=65):
+def fig2_hook_shape(sol, *, k_h, m, motor_sign=1.0):
     """Fig 2: a hook deformed by M_M (along x) and M_app (along z), with d3(L_H), theta, phi.
 
-    **Arguments:** `k_h` = EI/(|M_M| L_H), `m` = M_app/M_M, `force` F_0 L_H^2/EI (3,),
-    `motor_sign`, `n_save` centreline points. **Returns:** a Figure (3-D axes).
+    **Arguments:** `sol` a `hook.solve(k_h, m, ...)` solution (centreline `x`, `frames`, `d3`
+    at the saved points), `k_h` = EI/(|M_M| L_H) and `m` = M_app/M_M it was solved at (for
+    the title and the moment arrows), `motor_sign`. **Returns:** a Figure (3-D axes).
     """
-    sol = hook.solve(k_h, m, force=force, motor_sign=motor_sign, n_save=n_save)
     x = np.asarray(sol.x)
     d3 = np.asarray(sol.d3[-1])
-    theta, phi = (float(a) for a in hook.angles_from_direction(sol.d3[-1]))
+    n_save = x.shape[0]
+    theta, phi = (float(a) for a in angles_from_direction(sol.d3[-1]))
     fig = Figure(figsize=(6.4, 5.6))
     ax = fig.add_subplot(projection="3d")
     ax.plot(x[:, 0], x[:, 1], x[:, 2], color="tab:red", lw=3, label="hook centreline x(s)")
@@ -74,26 +74,19 @@ def fig2_hook_shape(k_h=0.5, m=0.5, *, force=(0.0, 0.0, 0.0), motor_sign=1.0, n_
     return fig
 
 
-def fig6_linear_response(
-    k_values=(2.0, 1.0, 0.67, 0.5, 0.4, 1 / 3), *, n_fit=21, inv_k=None, fit="anchored", n_steps=512
-):
+def fig6_linear_response(dall, k_values, inv_k, paper, *, fit="anchored"):
     """Fig 6: a) theta vs M_app/M_M, b) phi vs M_app/M_M (dots: ODE, lines: fits);
     c) the coefficients vs 1/k_H with Eq A1 (dashed, the paper's, for comparison) and the fit
     errors (right axis, %).
 
-    **Arguments:** `k_values` stiffnesses for panels a, b; `n_fit` m points in [0, 0.5];
-    `inv_k` 1/k_H values for panel c (default 40 points in (0, 3]); `fit` as
-    `hook.linear_response`; `n_steps` RK4 steps. **Returns:** a Figure.
+    **Arguments:** `dall` = `hook.linear_fit_data(concatenate([k_values, 1 / inv_k]), ...)`
+    (one batch for all panels), `k_values` stiffnesses of panels a, b, `inv_k` 1/k_H values of
+    panel c, `paper` = `hook.paper_coefficients(1 / inv_k)` (Eq A1), `fit` the fit's name (for
+    the legend). **Returns:** a Figure.
     """
-    if inv_k is None:
-        inv_k = np.linspace(0.075, 3.0, 40)
     inv_k = np.asarray(inv_k, dtype=float)
     k_values = np.asarray(k_values, dtype=float)
     nk = len(k_values)
-    # One batched computation for all panels (one compilation).
-    dall = hook.linear_fit_data(
-        np.concatenate([k_values, 1.0 / inv_k]), n_fit=n_fit, fit=fit, n_steps=n_steps
-    )
     d = {
         key: (tuple(c[:nk] for c in v) if key == "coefficients" else v[:nk])
         for key, v in dall.items()
@@ -123,7 +116,7 @@ def fig6_linear_response(
     ax_b.set_title("b) dots: Kirchhoff rod; lines: Eq 5 fit")
 
     ours = [np.asarray(a) for a in dc["coefficients"]]
-    paper = [np.asarray(a) for a in hook.paper_coefficients(1.0 / inv_k)]
+    paper = [np.asarray(a) for a in paper]
     names = [r"$\alpha_\theta$", r"$\alpha_\phi$", r"$\beta_\phi$"]
     for i in range(3):
         ax_c.plot(inv_k, ours[i], "-", color=f"C{i}", label=names[i] + f" (ours, {fit})")
@@ -141,20 +134,18 @@ def fig6_linear_response(
     return fig
 
 
-def fig7_force_effect(k_values=None, *, n_steps=512):
+def fig7_force_effect(k_values, effect):
     """Fig 7: effect of F_0 = (1, 0, 0.8) pN on the end angles (M_M = 2000 pN nm,
     M_app/M_M = 0.5), EI varied via k_H. a) theta, b) phi: with moment and force (MF), moment
     only (M), force only (F), and the % change due to the force (dashed, right axis); the
     dotted line is the shift of the end tangent |d3_MF - d3_M| / |d3_M - x| (%). c) hook end
     displacement |x(L_H) - L_H x| / L_H.
 
-    **Arguments:** `k_values` (default 55 points in [0.2, 2]: below k_H ~ 0.16, phi_M
-    exceeds 180 deg and wraps), `n_steps`. **Returns:** a Figure.
+    **Arguments:** `k_values` (e.g. 55 points in [0.2, 2]: below k_H ~ 0.16, phi_M exceeds
+    180 deg and wraps) and `effect` = `hook.force_effect(k_values)`. **Returns:** a Figure.
     """
-    if k_values is None:
-        k_values = np.linspace(0.2, 2.0, 55)
     k = np.asarray(k_values, dtype=float)
-    r = {key: np.asarray(v) for key, v in hook.force_effect(k, n_steps=n_steps).items()}
+    r = {key: np.asarray(v) for key, v in effect.items()}
     fig = Figure(figsize=(13, 4.2), layout="constrained")
     axes = fig.subplots(1, 3)
     for ax, a, label in zip(axes[:2], ("theta", "phi"), (r"\theta", r"\phi")):

@@ -1,7 +1,7 @@
 """Stage "flexible": paper §III.B, Fig 4 and Movies S1-S5 (flexible vs rigid flagellum).
 
-For each k_H the rigid swimmer (`jaxflick.swim.simulate`, hook `LinearHook`, the stability
-stage's swimmer) runs through its transient; the flagellum's lab pose (attachment point
+For each k_H the rigid swimmer (`jaxflick.swim.precessing_window`, hook `LinearHook`, the
+stability stage's swimmer) runs through its transient; the flagellum's lab pose (attachment point
 `position`, orientation body_q * q) over the following window drives the base of the
 flexible rod (`jaxflick.rod`, centreline coupling (b)), started in the rigid configuration.
 Window (documented definition of the paper's "half of a precessional rotation"): the rod
@@ -33,40 +33,10 @@ FIT_REVS = 20  # revolutions over which the precession rate is fitted
 MAX_WINDOW_REVS = 40.0  # full mode; quick mode caps at 1.5
 
 
-def swimmer_window(sw, k_h, n_transient, spr=64, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS):
-    """Rigid-swimmer trajectory up to the window end (see module docstring).
-
-    **Returns:** (t (T,), x_base (T, 3), q_base (T, 4), precession half period (s), revolution
-    time (s), theta (T,) deg), truncated at the first sample with theta >= `theta_ref_deg`
-    (the whole transient if never reached); the half period is pi / |azimuth rate| fitted over
-    the `fit_revs` revolutions before that end (inf without precession).
-    """
-    import jax.numpy as jnp
-
-    from .. import swim
-    from ..geometry import qmul
-
-    tr = swim.simulate(sw, k_h, float(n_transient), samples_per_revolution=spr, throw=False)
-    if not bool(tr.success):
-        raise RuntimeError(f"swim.simulate stopped early at k_H = {k_h}")
-    t = np.asarray(tr.t)
-    r = np.asarray(tr.r)
-    theta = np.degrees(np.asarray(tr.theta))
-    above = np.nonzero(theta >= theta_ref_deg)[0]
-    end = int(above[0]) + 1 if above.size else len(t)
-    fit = slice(max(0, end - int(fit_revs * spr)), end)
-    az = np.unwrap(np.arctan2(r[fit, 2], r[fit, 1]))
-    rate = abs(np.polyfit(t[fit], az, 1)[0])
-    t_rev = float(tr.revolution_time)
-    half = math.pi / rate if rate > 0 else math.inf
-    qlab = np.asarray(qmul(jnp.asarray(tr.body_q), jnp.asarray(tr.q)))  # one vectorized call
-    return t[:end], np.asarray(tr.position)[:end], qlab[:end], half, t_rev, theta[:end]
-
-
 def compute(quick: bool) -> dict:
     import jax.numpy as jnp
 
-    from .. import params
+    from .. import params, swim
     from .. import rod as R
 
     flag, fluid = params.Flagellum(), params.Fluid()
@@ -83,7 +53,12 @@ def compute(quick: bool) -> dict:
     sw, sw_src = build_swimmer(quick)
     source = f"rigid swimmer (jaxflick.swim.simulate, LinearHook); resistance: {sw_src}"
     k_star = float(stability.critical_kh(sw).k_h)
-    windows = {k: swimmer_window(sw, k, n_transient) for k in ks}
+    windows = {
+        k: swim.precessing_window(
+            sw, k, n_transient, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS
+        )
+        for k in ks
+    }
     results = []
     for k in ks:
         t, xb, qb, half, t_rev, theta = windows[k]

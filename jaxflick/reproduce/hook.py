@@ -31,16 +31,20 @@ def run(out: Path, quick: bool) -> dict:
     n_k7 = 12 if quick else 55
     dpi = 80 if quick else 150
 
-    save_figure(fig2_hook_shape(), out / "fig2.png", dpi=dpi)
+    save_figure(
+        fig2_hook_shape(hook.solve(0.5, 0.5, n_save=65), k_h=0.5, m=0.5), out / "fig2.png", dpi=dpi
+    )
 
     inv_k = np.linspace(3.0 / n_u, 3.0, n_u)
     k6 = (2.0, 1.0, 0.67, 0.5, 0.4, 1 / 3)
-    save_figure(fig6_linear_response(k6, n_fit=n_fit, inv_k=inv_k), out / "fig6.png", dpi=dpi)
-    k7 = np.linspace(0.2, 2.0, n_k7)
-    save_figure(fig7_force_effect(k7), out / "fig7.png", dpi=dpi)
-
-    # Same batch as Fig 6 (re-uses its compilation); keep the 1/k_H grid part.
+    # One batch for Fig 6 and the summary (one compilation).
     dall = hook.linear_fit_data(np.concatenate([k6, 1.0 / inv_k]), n_fit=n_fit)
+    paper_c = hook.paper_coefficients(1.0 / inv_k)
+    save_figure(fig6_linear_response(dall, k6, inv_k, paper_c), out / "fig6.png", dpi=dpi)
+    k7 = np.linspace(0.2, 2.0, n_k7)
+    effect7 = hook.force_effect(k7)
+    save_figure(fig7_force_effect(k7, effect7), out / "fig7.png", dpi=dpi)
+
     d = {
         key: (
             tuple(np.asarray(c)[len(k6) :] for c in v)
@@ -50,7 +54,7 @@ def run(out: Path, quick: bool) -> dict:
         for key, v in dall.items()
     }
     ours = [np.asarray(a) for a in d["coefficients"]]
-    paper = [np.asarray(a) for a in hook.paper_coefficients(1.0 / inv_k)]
+    paper = [np.asarray(a) for a in paper_c]
     th, ph = np.asarray(d["theta"]), np.asarray(d["phi"])
     inside = (np.degrees(th) < 55) & (np.degrees(ph) < 100)
     e_t = (np.abs(np.asarray(d["theta_fit"]) - th)[:, 1:] / th[:, 1:])[inside[:, 1:]].max()
@@ -87,7 +91,7 @@ def run(out: Path, quick: bool) -> dict:
         100 * e_p, 5.0, "max over theta<55 deg, phi<100 deg (paper: < 5%)"
     )
 
-    r = {key: np.asarray(v) for key, v in hook.force_effect(k7).items()}
+    r = {key: np.asarray(v) for key, v in effect7.items()}
     big = k7 >= 0.4
     summary["force_effect_direction_pct_k_ge_0.4"] = _cmp(
         np.abs(r["pct_direction"][big]).max(),

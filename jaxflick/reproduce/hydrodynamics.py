@@ -32,21 +32,21 @@ def mean_swimmer(speed=TYPICAL_SPEED, *, phases=(0.0,), n_body=None, n_per_ring=
     li = rft.loads_at_speed(body, flag, fluid, speed, "lighthill")
     return {
         "speed": float(speed),
-        "F_x": float(ours["F_x"]),
-        "M_x": float(ours["M_x"]),
-        "omega": float(ours["omega"]),
-        "body_rate": float(ours["angular_velocity"][0]),
-        "distance_per_motor_turn": float(ours["distance_per_motor_turn"]),
-        "distance_per_flagellar_turn": float(ours["distance_per_flagellar_turn"]),
-        "phase_spread": [float(v) for v in np.asarray(ours["phase_spread"])],
-        "rft_gh": {k: float(gh[k]) for k in ("F_x", "M_x", "omega", "motor_rate")},
-        "rft_lighthill": {k: float(li[k]) for k in ("F_x", "M_x", "omega", "motor_rate")},
+        "F_x": float(ours.F_x),
+        "M_x": float(ours.M_x),
+        "omega": float(ours.omega),
+        "body_rate": float(ours.angular_velocity[0]),
+        "distance_per_motor_turn": float(ours.distance_per_motor_turn),
+        "distance_per_flagellar_turn": float(ours.distance_per_flagellar_turn),
+        "phase_spread": [float(v) for v in np.asarray(ours.phase_spread)],
+        "rft_gh": {k: float(getattr(gh, k)) for k in ("F_x", "M_x", "omega", "motor_rate")},
+        "rft_lighthill": {k: float(getattr(li, k)) for k in ("F_x", "M_x", "omega", "motor_rate")},
     }
 
 
 def run(out: Path, quick: bool) -> dict:
     """Compute the stage's numbers and figure into `out`; return summary entries (floats)."""
-    from .. import stokes
+    from .. import mesh, stokes
     from ..hook import critical_loads, euler_load_scale
     from ..params import EI_EULER_SON, EI_UNWOUND, CellBody, Flagellum, Fluid, Hook
     from ..plots import fig1_mean
@@ -77,7 +77,7 @@ def run(out: Path, quick: bool) -> dict:
     fig = fig1_mean(points, ei=EI_UNWOUND, ei_dashed=EI_EULER_SON, speed=TYPICAL_SPEED)
     save_figure(fig, out / "fig1_mean.png", dpi=120)
     rel = (
-        np.diag(stokes.shift_resistance(rc, np.zeros(3), [-body.a - 100e-9, 0, 0]))
+        np.diag(stokes.shift_resistance(rc, np.zeros(3), [-body.a - mesh.DEFAULT_GAP, 0, 0]))
         / np.diag(stokes.spheroid_resistance(body, fluid, "center"))
         - 1
     )

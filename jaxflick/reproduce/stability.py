@@ -109,7 +109,7 @@ def compute(quick: bool) -> dict:
     sweep = st.precession_sweep(
         sw, ks, n_revolutions=n_rev, samples_per_revolution=spr, keep_trajectories=True
     )
-    trs = sweep["trajectories"]
+    trs = sweep.trajectories
 
     def pick(k):
         i = int(np.argmin(np.abs(ks - k)))
@@ -128,7 +128,7 @@ def compute(quick: bool) -> dict:
             rev, 0.36, n_rev, samples_per_revolution=spr, throw=False, max_steps=int(100 * n_rev)
         )
         reversed_max = float(np.nanmax(np.asarray(tr_rev.theta)))
-    below = (ks < k_star) & np.asarray(sweep["success"])
+    below = (ks < k_star) & np.asarray(sweep.success)
     return dict(
         swimmer=sw,
         source=source,
@@ -145,17 +145,17 @@ def compute(quick: bool) -> dict:
         transient_c=n_c * 0.7,
         last_c=n_c * 0.3,
         k_sweep=ks,
-        theta_min=np.asarray(sweep["theta_min"]),
-        theta_max=np.asarray(sweep["theta_max"]),
-        radius=np.asarray(sweep["radius"]),
-        max_deflection=float(np.max(np.asarray(sweep["theta_max"])[below]))
+        theta_min=np.asarray(sweep.theta_min),
+        theta_max=np.asarray(sweep.theta_max),
+        radius=np.asarray(sweep.radius),
+        max_deflection=float(np.max(np.asarray(sweep.theta_max)[below]))
         if np.any(below)
         else float("nan"),
         n_revolutions_sweep=n_rev,
         reversed_max=reversed_max,
-        n_failed=int(np.sum(~np.asarray(sweep["success"]))),
-        k_failed_max=float(np.max(ks[~np.asarray(sweep["success"])]))
-        if np.any(~np.asarray(sweep["success"]))
+        n_failed=int(np.sum(~np.asarray(sweep.success))),
+        k_failed_max=float(np.max(ks[~np.asarray(sweep.success)]))
+        if np.any(~np.asarray(sweep.success))
         else float("nan"),
         motor_torque=float(sw.motor_torque),
     )

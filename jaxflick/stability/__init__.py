@@ -41,9 +41,11 @@ from ._critical import kh_sensitivities as kh_sensitivities
 from ._critical import kh_sensitivities_stokeslet as kh_sensitivities_stokeslet
 from ._critical import kh_star_stokeslet as kh_star_stokeslet
 from ._critical import stokeslet_resistances as stokeslet_resistances
+from ._crosscheck import LineMap as LineMap
 from ._crosscheck import line_map as line_map
 from ._crosscheck import section_points as section_points
 from ._map import FloquetResult as FloquetResult
+from ._map import PrecessionSweep as PrecessionSweep
 from ._map import fixed_point as fixed_point
 from ._map import floquet as floquet
 from ._map import precession_sweep as precession_sweep
@@ -54,6 +56,8 @@ from ._map import spectral_radius as spectral_radius
 __all__ = [
     "CriticalResult",
     "FloquetResult",
+    "LineMap",
+    "PrecessionSweep",
     "critical_kh",
     "critical_kh_batch",
     "floquet",

@@ -222,7 +222,7 @@ GEOMETRY_PARAMETERS = (
 )
 
 
-def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 400):
+def geometry_builder(hook_model=None, *, motor=None, n_rft: int = 400):
     """A differentiable `build(params) -> Swimmer` for `kh_sensitivities`.
 
     Closed-form spheroid body (`stokes.spheroid_resistance`, gap 0) and resistive-force-theory
@@ -257,7 +257,7 @@ def geometry_builder(hook_model=None, *, motor_torque=-2000e-21, n_rft: int = 40
             body_resistance=stokes.spheroid_resistance(body, fluid, gap=0.0),
             flagellum_resistance=rft.centreline_resistance(flag, fluid, n=n_rft, spin_drag=True),
             tip=jnp.zeros(3),
-            motor_torque=motor_torque,
+            motor=prm.Motor() if motor is None else motor,
             hook_model=swim.LinearHook() if hook_model is None else hook_model,
         )
 
@@ -433,7 +433,7 @@ def stokeslet_resistances(
     return Rb, Rf, dR
 
 
-def _stokeslet_swimmer(Rb, Rf, params, hook_model, motor_torque):
+def _stokeslet_swimmer(Rb, Rf, params, hook_model, motor):
     from .. import mesh, swim
     from .. import params as prm
 
@@ -448,7 +448,7 @@ def _stokeslet_swimmer(Rb, Rf, params, hook_model, motor_torque):
         body_resistance=Rb,
         flagellum_resistance=Rf,
         tip=mesh.helix_centreline(flag, 200)[0][-1],  # output only
-        motor_torque=motor_torque,
+        motor=prm.Motor() if motor is None else motor,
         hook_model=swim.LinearHook() if hook_model is None else hook_model,
     )
 
@@ -477,7 +477,7 @@ def kh_sensitivities_stokeslet(
     names=GEOMETRY_PARAMETERS,
     *,
     hook_model=None,
-    motor_torque=-2000e-21,
+    motor=None,
     n_body=None,
     n_rings=None,
     n_per_ring=None,
@@ -498,8 +498,9 @@ def kh_sensitivities_stokeslet(
 
     **Arguments:** `params` (dict, SI; missing names: Table I), `names` (subset of
     `GEOMETRY_PARAMETERS` to differentiate), `hook_model` (default `swim.LinearHook()`),
-    `motor_torque`, the static resolution `n_body`, `n_rings`, `n_per_ring`, `eps_ratio`
-    (see `stokeslet_resistances`), `k_range`, `n_scan`, `n_steps` as `critical_kh`.
+    `motor` (`params.Motor`, default Table I), the static resolution `n_body`, `n_rings`,
+    `n_per_ring`, `eps_ratio` (see `stokeslet_resistances`), `k_range`, `n_scan`, `n_steps` as
+    `critical_kh`.
     **Returns:** `(k_star, {name: d ln k*/d ln p})`.
     """
     names = tuple(names)
@@ -513,7 +514,7 @@ def kh_sensitivities_stokeslet(
     Rb, Rf, dR = stokeslet_resistances(
         params, n_body=n_body, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio
     )
-    sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor_torque)
+    sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor)
     dRb = jnp.stack([dR[n][0] for n in names])
     dRf = jnp.stack([dR[n][1] for n in names])
     grads, lk = _directional_jit(sw, dRb, dRf, _scan_grid(k_range, int(n_scan)), n_steps)
@@ -524,7 +525,7 @@ def kh_star_stokeslet(
     params=None,
     *,
     hook_model=None,
-    motor_torque=-2000e-21,
+    motor=None,
     n_body=None,
     n_rings=None,
     n_per_ring=None,
@@ -549,6 +550,6 @@ def kh_star_stokeslet(
         eps_ratio=eps_ratio,
         tangents=False,
     )
-    sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor_torque)
+    sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor)
     k, _, _ = _critical_jit(sw, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
     return float(k)

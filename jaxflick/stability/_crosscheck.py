@@ -3,6 +3,8 @@ direct long-time evolution sampled once per revolution (paper §III.A)."""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 
@@ -40,6 +42,18 @@ def section_points(traj, *, gamma0: float = 0.0):
     return np.asarray(out)
 
 
+class LineMap(NamedTuple):
+    """The 1-D line Poincare map of a trajectory (`line_map`), NumPy values.
+
+    **Attributes:** `zeta` (N,) successive crossings of the line (chart units); `mu` (2,)
+    complex multipliers of the fitted recurrence; `g_tilde` = max |mu| (float).
+    """
+
+    zeta: np.ndarray
+    mu: np.ndarray
+    g_tilde: float
+
+
 def line_map(traj, c_star, tangent, *, window):
     """The paper's 1-D line Poincare map (§III.A) from a trajectory near an orbit.
 
@@ -50,7 +64,7 @@ def line_map(traj, c_star, tangent, *, window):
     zeta_{n+1} = p zeta_n + q zeta_{n-1} + s gives the line-map multipliers mu (roots of
     mu^2 - p mu - q), to compare with the Floquet multipliers; |g~| = max |mu|.
 
-    **Returns:** dict with `zeta` (N,), `mu` (2,) complex, `g_tilde` = max |mu|.
+    **Returns:** `LineMap`.
     """
     t = np.asarray(tangent, float)
     t = t / np.linalg.norm(t)
@@ -70,4 +84,4 @@ def line_map(traj, c_star, tangent, *, window):
     A = np.stack([zeta[1:-1], zeta[:-2], np.ones(zeta.size - 2)], axis=1)
     (p, q, _), *_ = np.linalg.lstsq(A, zeta[2:], rcond=None)
     mu = np.roots([1.0, -p, -q])
-    return {"zeta": zeta, "mu": mu, "g_tilde": float(np.max(np.abs(mu)))}
+    return LineMap(zeta=zeta, mu=mu, g_tilde=float(np.max(np.abs(mu))))

@@ -14,7 +14,7 @@ import optimistix as optx
 
 from .._validate import check_range
 from ..geometry import qmat, qmul
-from ..swim import Swimmer, _rates, quaternion_from_axis, simulate
+from ..swim import Swimmer, Trajectory, _rates, quaternion_from_axis, simulate
 
 _TWO_PI = 2 * jnp.pi
 
@@ -219,6 +219,23 @@ def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol, max_st
     )(ks)
 
 
+class PrecessionSweep(eqx.Module):
+    """Long-time trajectory size against k_h (`precession_sweep`); (n,) arrays, one per k_h.
+
+    **Attributes:** `theta_min`, `theta_max` (rad) and `radius` (m; largest distance of the
+    flagellum end point from the body axis) in the long-time window (NaN where the run
+    failed); `theta_max_all` (rad, whole run); `success` (bool: False where the run hit the
+    step limit); `trajectories` (a batched `swim.Trajectory`, or None unless kept).
+    """
+
+    theta_min: jnp.ndarray
+    theta_max: jnp.ndarray
+    radius: jnp.ndarray
+    theta_max_all: jnp.ndarray
+    success: jnp.ndarray
+    trajectories: Trajectory | None = None
+
+
 def precession_sweep(
     swimmer: Swimmer,
     k_values,
@@ -230,7 +247,7 @@ def precession_sweep(
     atol: float = 1e-9,
     keep_trajectories: bool = False,
     max_steps_per_revolution: int = 100,
-) -> dict:
+) -> PrecessionSweep:
     """Long-time trajectory size against k_h from one vmapped set of runs (paper Fig 3d).
 
     Each run starts with the flagellum along x (as in the paper) and lasts `n_revolutions`;
@@ -240,11 +257,9 @@ def precession_sweep(
     **Arguments:** `swimmer`, `k_values` (n,), `n_revolutions`, `window` in (0, 1],
     `samples_per_revolution`, `rtol`, `atol` (static), `keep_trajectories`,
     `max_steps_per_revolution` (step limit; a run at the aligned rate needs ~30).
-    **Returns:** dict of (n,) arrays: `theta_min`, `theta_max` (rad) and `radius` (m; largest
-    distance of the flagellum end point from the body axis) in the window, `theta_max_all`
-    (rad, whole run), `success` (bool; a run that hit the step limit -- the flagellum
-    swinging far past the hook's validity -- has NaN window values and is reported, not
-    hidden); with `keep_trajectories`, `trajectories` (a batched `swim.Trajectory`).
+    **Returns:** `PrecessionSweep` (a run that hit the step limit -- the flagellum swinging far
+    past the hook's validity -- has NaN window values and is reported, not hidden); its
+    `trajectories` with `keep_trajectories`.
     """
     check_range("window", window, low=0.0, high=1.0)
     check_range("n_revolutions", n_revolutions, low=0.0)
@@ -263,15 +278,11 @@ def precession_sweep(
     th = tr.theta[:, -n:]
     rad = jnp.sqrt(tr.tip[:, -n:, 1] ** 2 + tr.tip[:, -n:, 2] ** 2)
     nan = jnp.nan
-    out = {
-        "theta_min": jnp.where(tr.success, jnp.min(th, axis=1), nan),
-        "theta_max": jnp.where(tr.success, jnp.max(th, axis=1), nan),
-        "radius": jnp.where(tr.success, jnp.max(rad, axis=1), nan),
-        "theta_max_all": jnp.max(
-            jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1
-        ),
-        "success": tr.success,
-    }
-    if keep_trajectories:
-        out["trajectories"] = tr
-    return out
+    return PrecessionSweep(
+        theta_min=jnp.where(tr.success, jnp.min(th, axis=1), nan),
+        theta_max=jnp.where(tr.success, jnp.max(th, axis=1), nan),
+        radius=jnp.where(tr.success, jnp.max(rad, axis=1), nan),
+        theta_max_all=jnp.max(jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1),
+        success=tr.success,
+        trajectories=tr if keep_trajectories else None,
+    )

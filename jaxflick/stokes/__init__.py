@@ -31,6 +31,7 @@ from ._resistance import spheroid_resistance as spheroid_resistance
 from ._swimmer import DEFAULT_EPS_RATIO as DEFAULT_EPS_RATIO
 from ._swimmer import DEFAULT_N_BODY as DEFAULT_N_BODY
 from ._swimmer import DEFAULT_N_PER_RING as DEFAULT_N_PER_RING
+from ._swimmer import SwimmerSolution as SwimmerSolution
 from ._swimmer import body_points as body_points
 from ._swimmer import body_resistance as body_resistance
 from ._swimmer import default_rings as default_rings
@@ -65,6 +66,7 @@ __all__ = [
     "body_resistance",
     "default_rings",
     "flagellum_resistance",
+    "SwimmerSolution",
     "free_swimmer",
     "loads_at_speed",
     "body_points",

@@ -21,6 +21,7 @@ the sphere and the Table I spheroid match Oberbeck's drag within 1% (tests/test_
 from __future__ import annotations
 
 import functools
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -40,6 +41,7 @@ __all__ = [
     "flagellum_points",
     "body_resistance",
     "flagellum_resistance",
+    "SwimmerSolution",
     "free_swimmer",
     "loads_at_speed",
     "rotate_x",
@@ -110,8 +112,11 @@ def body_resistance(
     """6 x 6 resistance of the cell body about the attachment point (origin), body frame.
 
     **Arguments:** `body`, `fluid`; `n` body points; `eps` (m; default eps_ratio x spacing);
-    `gap` (pole-to-attachment distance, m); `method` ("dense"/"gmres"); `cache` (on-disk cache
-    keyed by every parameter; skipped automatically when the inputs are traced).
+    `gap` (pole-to-attachment distance, m; default `mesh.DEFAULT_GAP`, the hook length, as in
+    `free_swimmer` where it keeps the first flagellar ring clear of the body; the rigid
+    swimmer of Eq 7 neglects the hook and uses gap 0: `swim.Swimmer.from_params` passes it);
+    `method` ("dense"/"gmres"); `cache` (on-disk cache keyed by every parameter; skipped
+    automatically when the inputs are traced).
 
     **Returns:** R_c (6, 6), [F; T] = R_c [U; Omega] about the origin (Eq 7). Compare with the
     closed form `spheroid_resistance(body, fluid)`.
@@ -221,6 +226,41 @@ def check_separation(body, body_pts, body_eps, flag_pts, gap):
             )
 
 
+class SwimmerSolution(NamedTuple):
+    """Force- and torque-free swimmer at flagellar rotation rate `omega` (`free_swimmer`,
+    `loads_at_speed`); SI, swimmer frame (body axis x, forward = -x).
+
+    **Attributes:**
+
+    - `omega`: rotation rate of the flagellum relative to the body (rad/s).
+    - `velocity`: (3,) velocity of the attachment point (m/s); `speed` = -velocity_x.
+    - `angular_velocity`: (3,) body angular velocity (rad/s); `flagellum_angular_velocity` (3,)
+      = angular_velocity + omega e_x (lab frame).
+    - `hook_force`, `hook_torque`: (3,) force (N) and torque about the origin (N m) the hook
+      exerts on the flagellum; `F_x`, `M_x` their x parts, `M_M` = -M_x the motor torque.
+    - `distance_per_motor_turn`, `distance_per_flagellar_turn`: m per turn of the flagellum
+      relative to the body / in the lab frame.
+    - `R_total`: (6, 6) rigid resistance of the whole swimmer about the origin.
+    - `phase_spread`: (3,) max - min over the flagellar phases of the unit-omega speed, F_x and
+      M_x relative to their mean (0 for one phase).
+    """
+
+    omega: jnp.ndarray
+    velocity: jnp.ndarray
+    speed: jnp.ndarray
+    angular_velocity: jnp.ndarray
+    flagellum_angular_velocity: jnp.ndarray
+    hook_force: jnp.ndarray
+    hook_torque: jnp.ndarray
+    F_x: jnp.ndarray
+    M_x: jnp.ndarray
+    M_M: jnp.ndarray
+    distance_per_motor_turn: jnp.ndarray
+    distance_per_flagellar_turn: jnp.ndarray
+    R_total: jnp.ndarray
+    phase_spread: jnp.ndarray
+
+
 @functools.partial(jax.jit, static_argnames=("method",))
 def _swimmer_unit(body_pts, body_eps, flag_pts, flag_eps, viscosity, method):
     """Force- and torque-free swimmer for omega = 1 rad/s (all outputs linear in omega)."""
@@ -303,13 +343,7 @@ def free_swimmer(
     about x, rad), resolution keywords as `body_resistance` / `flagellum_resistance`, `gap`
     (body pole to attachment, m), `method`, `cache` (the omega = 1 solution is cached on disk).
 
-    **Returns:** dict of arrays (all linear in omega): `velocity` (3,) of the attachment point
-    (m/s; forward = -x), `speed` = -velocity_x, `angular_velocity` (3,) of the body,
-    `flagellum_angular_velocity` (3,) (lab frame), `hook_force` (3,) and `hook_torque` (3,)
-    the hook exerts on the flagellum (torque about the origin), `F_x`, `M_x` (their x parts,
-    module doc), `M_M` = -M_x, `distance_per_motor_turn` and `distance_per_flagellar_turn` (m per
-    turn of the flagellum relative to the body / in the lab frame), `R_total` (6, 6) the rigid
-    resistance of the whole swimmer about the origin.
+    **Returns:** `SwimmerSolution` (velocities and loads linear in omega; `phase_spread` 0).
     """
     unit = _swimmer_arrays(
         body, flagellum, fluid, phase, n_body, n_rings, n_per_ring, eps_ratio, gap, method, cache
@@ -317,22 +351,32 @@ def free_swimmer(
     return _scale(unit, omega)
 
 
-def _scale(unit, omega):
+def _scale(unit, omega, phase_spread=None):
     omega = jnp.asarray(omega, dtype=float)
-    out = {k: (v * omega if k != "R_total" else v) for k, v in unit.items()}
+    velocity = unit["velocity"] * omega
+    angular_velocity = unit["angular_velocity"] * omega
+    hook_force = unit["hook_force"] * omega
+    hook_torque = unit["hook_torque"] * omega
     ex = jnp.array([1.0, 0.0, 0.0])
-    out["omega"] = omega
-    out["speed"] = -out["velocity"][0]
-    out["flagellum_angular_velocity"] = out["angular_velocity"] + omega * ex
-    out["F_x"] = out["hook_force"][0]
-    out["M_x"] = out["hook_torque"][0]
-    out["M_M"] = -out["M_x"]
     turn = 2 * jnp.pi
-    out["distance_per_motor_turn"] = -unit["velocity"][0] * turn
-    out["distance_per_flagellar_turn"] = (
-        -unit["velocity"][0] * turn / (1.0 + unit["angular_velocity"][0])
+    return SwimmerSolution(
+        omega=omega,
+        velocity=velocity,
+        speed=-velocity[0],
+        angular_velocity=angular_velocity,
+        flagellum_angular_velocity=angular_velocity + omega * ex,
+        hook_force=hook_force,
+        hook_torque=hook_torque,
+        F_x=hook_force[0],
+        M_x=hook_torque[0],
+        M_M=-hook_torque[0],
+        distance_per_motor_turn=-unit["velocity"][0] * turn,
+        distance_per_flagellar_turn=(
+            -unit["velocity"][0] * turn / (1.0 + unit["angular_velocity"][0])
+        ),
+        R_total=unit["R_total"],
+        phase_spread=jnp.zeros(3) if phase_spread is None else phase_spread,
     )
-    return out
 
 
 def loads_at_speed(
@@ -353,9 +397,8 @@ def loads_at_speed(
     **Arguments:** `body`, `flagellum`, `fluid`, `speed` (m/s > 0), `phases` (tuple of rad),
     further keywords as `free_swimmer`.
 
-    **Returns:** dict `F_x` (N), `M_x` (N m), `omega` (rad/s, flagellum relative to body) and
-    the rest of `free_swimmer`'s outputs at that omega, plus `phase_spread` (max - min over the
-    phases of the unit-omega speed, F_x and M_x, relative to their mean; 0 for one phase).
+    **Returns:** `SwimmerSolution` at omega, the phase-averaged unit solutions scaled (its
+    `phase_spread` measures the spread over `phases`).
     """
     check_range("speed", speed, unit="m/s")
     if kwargs.get("n_rings") is None and not is_concrete(flagellum):
@@ -383,9 +426,7 @@ def loads_at_speed(
     ]
     unit = jax.tree_util.tree_map(lambda *xs: sum(xs) / len(xs), *units)
     omega = speed / (-unit["velocity"][0])
-    out = _scale(unit, omega)
     trip = jnp.stack(
         [jnp.stack([-u["velocity"][0], u["hook_force"][0], u["hook_torque"][0]]) for u in units]
     )
-    out["phase_spread"] = (trip.max(0) - trip.min(0)) / jnp.abs(trip.mean(0))
-    return out
+    return _scale(unit, omega, (trip.max(0) - trip.min(0)) / jnp.abs(trip.mean(0)))
