@@ -90,3 +90,24 @@ def test_summary_keeps_stages_finished_earlier(tmp_path):
     assert summary["stages"] == {"hook": {"x": 1}}
     # a marker from the other mode is not mixed in
     assert reproduce(tmp_path, quick=False, stages=[])["stages"] == {}
+
+
+def test_flick_command_takes_lab_units(monkeypatch):
+    """`jaxflick flick` lengths in um, times in ms, torque in pN nm; the API gets SI."""
+    import jaxflick.flick
+
+    seen = {}
+
+    def fake_run_flick(k_h, **kw):
+        seen.update(kw, k_h=k_h)
+        raise ValueError("stop after the arguments")
+
+    monkeypatch.setattr(jaxflick.flick, "run_flick", fake_run_flick)
+    argv = ["flick", "--k-h", "0.3", "--duration", "15", "--tau", "4", "--t-wind", "2"]
+    argv += ["--motor-torque", "1500", "--body-length", "3.0", "--body-width", "1.0"]
+    assert cli.main(argv) == 2
+    assert seen["duration"] == pytest.approx(15e-3) and seen["tau"] == pytest.approx(4e-3)
+    assert seen["t_wind"] == pytest.approx(2e-3)
+    assert seen["motor_torque"] == pytest.approx(1500e-21)
+    assert float(seen["body"].length) == pytest.approx(3.0e-6)
+    assert float(seen["body"].width) == pytest.approx(1.0e-6)

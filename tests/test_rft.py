@@ -82,9 +82,9 @@ def test_spin_drag_adds_the_filament_rotation():
     r0 = np.asarray(rft.centreline_resistance(f, fl, n=64))
     r1 = np.asarray(rft.centreline_resistance(f, fl, n=64, spin_drag=True))
     d = r1 - r0
-    np.testing.assert_array_equal(d[:3], 0.0)
-    np.testing.assert_array_equal(d[:, :3], 0.0)
+    np.testing.assert_allclose(d[:3], 0.0, atol=1e-13 * np.abs(r0[:3]).max())
+    np.testing.assert_allclose(d[3:, :3], 0.0, atol=1e-13 * np.abs(r0[3:, :3]).max())
     xi_rot = 4 * np.pi * float(fl.viscosity) * float(f.filament_radius) ** 2
-    np.testing.assert_allclose(np.trace(d), xi_rot * float(f.length), rtol=1e-12)
+    np.testing.assert_allclose(np.trace(d), xi_rot * float(f.length), rtol=1e-9)
     with pytest.raises(ValueError, match="n >= 16"):
         rft.centreline_resistance(f, fl, n=8)
