@@ -29,13 +29,18 @@ At fixed k_h the dynamics are linear in M_M, which only sets tau.
 from __future__ import annotations
 
 import abc
+import math
+from typing import NamedTuple
 
 import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from ._validate import check_finite, check_range, check_shape, is_concrete
+from .geometry import qmat, qmul
+from .params import Motor
 
 __all__ = [
     "AbstractHookModel",
@@ -44,10 +49,11 @@ __all__ = [
     "Swimmer",
     "Trajectory",
     "Velocities",
+    "PrecessingWindow",
+    "precessing_window",
     "axis_angles",
     "quaternion_from_axis",
     "quaternion_to_matrix",
-    "rft_flagellum_resistance",
     "simulate",
     "velocities",
 ]
@@ -56,30 +62,9 @@ _EX = jnp.array([1.0, 0.0, 0.0])
 
 
 # ----------------------------------------------------------------------------- rotations
-def _hat(v):
-    z = jnp.zeros_like(v[0])
-    return jnp.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])
-
-
-def _qmul(a, b):
-    """Hamilton product a (x) b of quaternions (w, x, y, z)."""
-    aw, av = a[0], a[1:]
-    bw, bv = b[0], b[1:]
-    return jnp.concatenate([jnp.array([aw * bw - av @ bv]), aw * bv + bw * av + jnp.cross(av, bv)])
-
-
 def quaternion_to_matrix(q):
-    """Rotation matrix (3, 3) of quaternion q (4,) = (w, x, y, z); q need not be normalized."""
-    w, x, y, z = q
-    n = q @ q
-    s = 2.0 / n
-    return jnp.array(
-        [
-            [1 - s * (y * y + z * z), s * (x * y - w * z), s * (x * z + w * y)],
-            [s * (x * y + w * z), 1 - s * (x * x + z * z), s * (y * z - w * x)],
-            [s * (x * z - w * y), s * (y * z + w * x), 1 - s * (x * x + y * y)],
-        ]
-    )
+    """Rotation matrix (3, 3) of quaternion q (4,) = (w, x, y, z) (`geometry.qmat`; q / |q|)."""
+    return qmat(q)
 
 
 def _safe_norm(v, tiny=1e-300):
@@ -100,7 +85,7 @@ def quaternion_from_axis(r, spin=0.0):
     qa = jnp.array([1.0 + r[0], 0.0, -r[2], r[1]])
     qa = qa / jnp.sqrt(qa @ qa)
     qs = jnp.array([jnp.cos(spin / 2), jnp.sin(spin / 2), 0.0, 0.0])
-    return _qmul(qa, qs)
+    return qmul(qa, qs)
 
 
 def axis_angles(r):
@@ -211,44 +196,6 @@ class ExactHook(AbstractHookModel):
         return m.at[0].set(0.0)
 
 
-# ----------------------------------------------------------------------------- RFT resistance
-def rft_flagellum_resistance(flagellum, fluid, *, n: int = 400):
-    """Resistive-force-theory 6 x 6 of the rigid helical flagellum about the attachment point.
-
-    A cheap, differentiable alternative to `stokes.flagellum_resistance` (no hydrodynamic
-    interaction along the filament): the centreline `mesh.helix_centreline(flagellum, n)`
-    (own frame, axis +x, handedness as in `mesh`) with Gray-Hancock coefficients
-    xi_par = 2 pi mu / (ln(2P/r) - 1/2), xi_perp = 2 xi_par (docs/references.md, 1D model of Son
-    et al.), plus the filament's spin drag 4 pi mu r^2 per length, integrated by the
-    trapezoid rule in arclength:
-    R = int [[G, -G [x]], [[x] G, -[x] G [x] + xi_rot t t^T]] ds,
-    G = xi_par t t^T + xi_perp (I - t t^T).
-
-    **Arguments:** `flagellum` (`params.Flagellum`), `fluid` (`params.Fluid`), `n` points
-    (static, >= 16). **Returns:** (6, 6), [F; T] = R [U; Omega], F, T on the fluid.
-    """
-    from . import mesh
-
-    if int(n) < 16:
-        raise ValueError(f"n = {n!r} is invalid: the RFT quadrature needs n >= 16 points")
-    x, t, s = mesh.helix_centreline(flagellum, int(n))
-    mu = fluid.viscosity
-    xi_par = 2 * jnp.pi * mu / (jnp.log(2 * flagellum.pitch / flagellum.filament_radius) - 0.5)
-    xi_perp = 2 * xi_par
-    xi_rot = 4 * jnp.pi * mu * flagellum.filament_radius**2
-
-    def one(xk, tk):
-        tt = jnp.outer(tk, tk)
-        G = xi_par * tt + xi_perp * (jnp.eye(3) - tt)
-        H = _hat(xk)
-        return jnp.block([[G, -G @ H], [H @ G, -H @ G @ H + xi_rot * tt]])
-
-    blocks = jax.vmap(one)(x, t)
-    ds = jnp.diff(s)
-    w = jnp.concatenate([ds[:1] / 2, (ds[1:] + ds[:-1]) / 2, ds[-1:] / 2])
-    return jnp.einsum("k,kij->ij", w, blocks)
-
-
 # ----------------------------------------------------------------------------- swimmer
 class Swimmer(eqx.Module):
     """A rigid body + rigid flagellum swimmer joined by a hook (paper §II.C).
@@ -256,15 +203,17 @@ class Swimmer(eqx.Module):
     **Fields:** `body_resistance` (6, 6) R_c about the attachment point, body frame, SI;
     `flagellum_resistance` (6, 6) R_f about the attachment point, flagellum frame, SI;
     `tip` (3,) flagellum centreline end point in the flagellum frame (m; output only);
-    `motor_torque` M_M < 0 (N m; CCW rotation as in the paper); `hook_model`
-    (`LinearHook()` by default); `length_unit` (static, m) for the internal scaling.
-    All arrays are pytree leaves, so gradients flow through the resistance matrices.
+    `motor` (`params.Motor`, a forward run: torque > 0; its torque-speed law is not used by
+    this constant-torque model); `hook_model` (`LinearHook()` by default); `length_unit`
+    (static, m) for the internal scaling. All arrays are pytree leaves, so gradients flow
+    through the resistance matrices. `motor_torque` is the signed M_M = -motor.torque along x
+    (params.Motor's sign convention).
     """
 
     body_resistance: jnp.ndarray = eqx.field(converter=jnp.asarray)
     flagellum_resistance: jnp.ndarray = eqx.field(converter=jnp.asarray)
     tip: jnp.ndarray = eqx.field(converter=jnp.asarray, default=(4.0e-6, 0.0, 0.0))
-    motor_torque: jnp.ndarray = eqx.field(converter=jnp.asarray, default=-2000e-21)
+    motor: Motor = Motor()
     hook_model: AbstractHookModel = LinearHook()
     length_unit: float = eqx.field(static=True, default=1e-6)
 
@@ -274,14 +223,9 @@ class Swimmer(eqx.Module):
         check_shape("Swimmer.tip", self.tip, (3,))
         check_finite("Swimmer.body_resistance", self.body_resistance)
         check_finite("Swimmer.flagellum_resistance", self.flagellum_resistance)
-        check_range(
-            "Swimmer.motor_torque",
-            self.motor_torque,
-            low=-1e-12,
-            high=0.0,
-            high_inclusive=False,
-            unit="N m",
-        )
+        if not isinstance(self.motor, Motor):
+            raise ValueError(f"Swimmer.motor = {self.motor!r} is invalid: it must be a Motor")
+        check_range("Swimmer.motor.torque (a forward run)", self.motor.torque, unit="N m")
         for name in ("body_resistance", "flagellum_resistance"):
             R = getattr(self, name)
             if is_concrete(R):
@@ -292,6 +236,11 @@ class Swimmer(eqx.Module):
                         "be > 0 (resistance [F; T] = R [U; Omega] with F, T on the fluid)"
                     )
 
+    @property
+    def motor_torque(self):
+        """M_M = -motor.torque (N m): the motor's torque on the body along x (< 0 forward)."""
+        return self.motor.hook_torque_x
+
     @classmethod
     def from_params(
         cls,
@@ -300,7 +249,7 @@ class Swimmer(eqx.Module):
         fluid,
         hook_model: AbstractHookModel | None = None,
         *,
-        motor_torque=-2000e-21,
+        motor: Motor | None = None,
         body_method: str = "stokeslet",
         flagellum_method: str = "stokeslet",
         body_kwargs: dict | None = None,
@@ -310,14 +259,14 @@ class Swimmer(eqx.Module):
         """Build a Swimmer from Table I parameters with `jaxflick.stokes` resistance matrices.
 
         **Arguments:** `body` (`params.CellBody`), `flagellum` (`params.Flagellum`), `fluid`
-        (`params.Fluid`), `hook_model` (default `LinearHook()`), `motor_torque` (N m, < 0),
+        (`params.Fluid`), `hook_model` (default `LinearHook()`), `motor` (default `Motor()`),
         `body_method` ("stokeslet": `stokes.body_resistance`; "spheroid": the closed form
         `stokes.spheroid_resistance`; both about the pole, gap 0 unless `body_kwargs` says),
         `flagellum_method` ("stokeslet": `stokes.flagellum_resistance`; "rft":
-        `rft_flagellum_resistance`), keyword dicts passed on to the
-        resistance functions, `n_tip` points of `mesh.helix_centreline` (for the tip only).
+        `rft.centreline_resistance` with the filament's spin drag), keyword dicts passed on to the
+        resistance functions, `n_tip` points of `geometry.helix_centreline` (for the tip only).
         """
-        from . import mesh, stokes
+        from . import geometry, rft, stokes
 
         if body_method not in ("stokeslet", "spheroid"):
             raise ValueError(
@@ -335,15 +284,17 @@ class Swimmer(eqx.Module):
         else:
             Rc = stokes.body_resistance(body, fluid, **bk)
         if flagellum_method == "rft":
-            Rf = rft_flagellum_resistance(flagellum, fluid, **(flagellum_kwargs or {}))
+            Rf = rft.centreline_resistance(
+                flagellum, fluid, spin_drag=True, **(flagellum_kwargs or {})
+            )
         else:
             Rf = stokes.flagellum_resistance(flagellum, fluid, **(flagellum_kwargs or {}))
-        tip = mesh.helix_centreline(flagellum, n_tip)[0][-1]
+        tip = geometry.helix_centreline(flagellum, n_tip)[0][-1]
         return cls(
             body_resistance=Rc,
             flagellum_resistance=Rf,
             tip=tip,
-            motor_torque=motor_torque,
+            motor=Motor() if motor is None else motor,
             hook_model=LinearHook() if hook_model is None else hook_model,
         )
 
@@ -423,8 +374,8 @@ def _time_field(sw, Rc, Rf, hk):
         q, b = y["q"], y["b"]
         V, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
         Om = Of - Oc
-        dq = 0.5 * _qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
-        db = 0.5 * _qmul(b, jnp.concatenate([jnp.zeros(1), Oc]))
+        dq = 0.5 * qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
+        db = 0.5 * qmul(b, jnp.concatenate([jnp.zeros(1), Oc]))
         B = quaternion_to_matrix(b)
         return {"q": dq, "b": db, "x": B @ V}
 
@@ -556,4 +507,74 @@ def _simulate_jit(
         spin_phase=spin,
         revolution_time=T * tau,
         success=sol.result == diffrax.RESULTS.successful,
+    )
+
+
+class PrecessingWindow(NamedTuple):
+    """The rigid swimmer's base motion up to the end of its precession window
+    (`precessing_window`); NumPy arrays, SI, lab frame.
+
+    **Attributes:** `t` (T,) s; `position` (T, 3) attachment point (m); `orientation` (T, 4)
+    flagellum orientation in the lab (quaternion body_q q); `precession_half_period` (s,
+    pi / |azimuth rate|; inf without precession); `revolution_time` (s); `theta_deg` (T,)
+    flagellum angle to the body axis (deg).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    orientation: np.ndarray
+    precession_half_period: float
+    revolution_time: float
+    theta_deg: np.ndarray
+
+
+def precessing_window(
+    swimmer: Swimmer,
+    k_h,
+    n_revolutions: float,
+    *,
+    samples_per_revolution: int = 64,
+    theta_ref_deg: float = 55.0,
+    fit_revs: int = 20,
+) -> PrecessingWindow:
+    """Rigid-swimmer trajectory from the aligned start up to the precession window's end,
+    with the precession rate fitted over its last revolutions (the prescribed base motion of
+    the flexible-flagellum runs, paper §III.B).
+
+    **Arguments:** `swimmer`, `k_h`, `n_revolutions` (length of the run, as `simulate`),
+    `samples_per_revolution`, `theta_ref_deg` (the window ends at the first sample with
+    theta >= this; the whole run if never reached), `fit_revs` (revolutions before the end
+    over which the azimuth rate is fitted by least squares).
+
+    **Returns:** `PrecessingWindow`, truncated at the window end.
+
+    **Raises:** `RuntimeError` when `simulate` stops early (step limit).
+    """
+    tr = simulate(
+        swimmer,
+        k_h,
+        float(n_revolutions),
+        samples_per_revolution=samples_per_revolution,
+        throw=False,
+    )
+    if not bool(tr.success):
+        raise RuntimeError(f"swim.simulate stopped early at k_H = {k_h}")
+    spr = samples_per_revolution
+    t = np.asarray(tr.t)
+    r = np.asarray(tr.r)
+    theta = np.degrees(np.asarray(tr.theta))
+    above = np.nonzero(theta >= theta_ref_deg)[0]
+    end = int(above[0]) + 1 if above.size else len(t)
+    fit = slice(max(0, end - int(fit_revs * spr)), end)
+    az = np.unwrap(np.arctan2(r[fit, 2], r[fit, 1]))
+    rate = abs(np.polyfit(t[fit], az, 1)[0])
+    half = math.pi / rate if rate > 0 else math.inf
+    qlab = np.asarray(qmul(jnp.asarray(tr.body_q), jnp.asarray(tr.q)))  # one vectorized call
+    return PrecessingWindow(
+        t[:end],
+        np.asarray(tr.position)[:end],
+        qlab[:end],
+        half,
+        float(tr.revolution_time),
+        theta[:end],
     )

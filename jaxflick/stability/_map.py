@@ -13,14 +13,8 @@ import numpy as np
 import optimistix as optx
 
 from .._validate import check_range
-from ..swim import (
-    Swimmer,
-    _qmul,
-    _rates,
-    quaternion_from_axis,
-    quaternion_to_matrix,
-    simulate,
-)
+from ..geometry import qmat, qmul
+from ..swim import Swimmer, Trajectory, _rates, quaternion_from_axis, simulate
 
 _TWO_PI = 2 * jnp.pi
 
@@ -36,9 +30,9 @@ def section_orientation(c):
     u = jnp.array([-c[0], rx, 0.0])
     u = u / jnp.sqrt(u @ u)
     qa = quaternion_from_axis(r)
-    A = quaternion_to_matrix(qa)
+    A = qmat(qa)
     chi = jnp.arctan2(u @ A[:, 2], u @ A[:, 1])
-    return _qmul(qa, jnp.array([jnp.cos(chi / 2), jnp.sin(chi / 2), 0.0, 0.0]))
+    return qmul(qa, jnp.array([jnp.cos(chi / 2), jnp.sin(chi / 2), 0.0, 0.0]))
 
 
 def _gamma_field(sw, Rc, Rf, hk):
@@ -47,10 +41,10 @@ def _gamma_field(sw, Rc, Rf, hk):
         q = y["q"]
         _, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
         Om = Of - Oc
-        u = quaternion_to_matrix(q)[:, 1]
+        u = qmat(q)[:, 1]
         du = jnp.cross(Om, u)
         gdot = (u[1] * du[2] - u[2] * du[1]) / (u[1] ** 2 + u[2] ** 2)
-        dq = 0.5 * _qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
+        dq = 0.5 * qmul(jnp.concatenate([jnp.zeros(1), Om]), q)
         return {"q": dq / gdot, "t": 1.0 / gdot}
 
     return f
@@ -76,7 +70,7 @@ def _revolution(sw, Rc, Rf, hk, c, n_steps, saveat=None):
 def _map(sw, Rc, Rf, hk, c, n_steps):
     sol = _revolution(sw, Rc, Rf, hk, c, n_steps)
     q = sol.ys["q"][-1]
-    return quaternion_to_matrix(q)[1:, 0], sol.ys["t"][-1]
+    return qmat(q)[1:, 0], sol.ys["t"][-1]
 
 
 @eqx.filter_jit
@@ -186,7 +180,7 @@ def _floquet_jit(swimmer, k_h, n_steps, rtol, atol, max_steps):
     grid = jnp.linspace(0.0, _TWO_PI, 4 * n_steps + 1)
     sol = _revolution(swimmer, Rc, Rf, hk, c, n_steps, saveat=diffrax.SaveAt(ts=grid))
     qs, ts = sol.ys["q"], sol.ys["t"]
-    rs = jax.vmap(lambda q: quaternion_to_matrix(q)[:, 0])(qs)
+    rs = jax.vmap(lambda q: qmat(q)[:, 0])(qs)
     # time average of r over the revolution (trapezoid in t)
     dt = jnp.diff(ts)
     rbar = jnp.sum(0.5 * (rs[1:] + rs[:-1]) * dt[:, None], axis=0) / ts[-1]
@@ -225,6 +219,23 @@ def _sweep_jit(sw, ks, n_revolutions, samples_per_revolution, rtol, atol, max_st
     )(ks)
 
 
+class PrecessionSweep(eqx.Module):
+    """Long-time trajectory size against k_h (`precession_sweep`); (n,) arrays, one per k_h.
+
+    **Attributes:** `theta_min`, `theta_max` (rad) and `radius` (m; largest distance of the
+    flagellum end point from the body axis) in the long-time window (NaN where the run
+    failed); `theta_max_all` (rad, whole run); `success` (bool: False where the run hit the
+    step limit); `trajectories` (a batched `swim.Trajectory`, or None unless kept).
+    """
+
+    theta_min: jnp.ndarray
+    theta_max: jnp.ndarray
+    radius: jnp.ndarray
+    theta_max_all: jnp.ndarray
+    success: jnp.ndarray
+    trajectories: Trajectory | None = None
+
+
 def precession_sweep(
     swimmer: Swimmer,
     k_values,
@@ -236,7 +247,7 @@ def precession_sweep(
     atol: float = 1e-9,
     keep_trajectories: bool = False,
     max_steps_per_revolution: int = 100,
-) -> dict:
+) -> PrecessionSweep:
     """Long-time trajectory size against k_h from one vmapped set of runs (paper Fig 3d).
 
     Each run starts with the flagellum along x (as in the paper) and lasts `n_revolutions`;
@@ -246,11 +257,9 @@ def precession_sweep(
     **Arguments:** `swimmer`, `k_values` (n,), `n_revolutions`, `window` in (0, 1],
     `samples_per_revolution`, `rtol`, `atol` (static), `keep_trajectories`,
     `max_steps_per_revolution` (step limit; a run at the aligned rate needs ~30).
-    **Returns:** dict of (n,) arrays: `theta_min`, `theta_max` (rad) and `radius` (m; largest
-    distance of the flagellum end point from the body axis) in the window, `theta_max_all`
-    (rad, whole run), `success` (bool; a run that hit the step limit -- the flagellum
-    swinging far past the hook's validity -- has NaN window values and is reported, not
-    hidden); with `keep_trajectories`, `trajectories` (a batched `swim.Trajectory`).
+    **Returns:** `PrecessionSweep` (a run that hit the step limit -- the flagellum swinging far
+    past the hook's validity -- has NaN window values and is reported, not hidden); its
+    `trajectories` with `keep_trajectories`.
     """
     check_range("window", window, low=0.0, high=1.0)
     check_range("n_revolutions", n_revolutions, low=0.0)
@@ -269,15 +278,11 @@ def precession_sweep(
     th = tr.theta[:, -n:]
     rad = jnp.sqrt(tr.tip[:, -n:, 1] ** 2 + tr.tip[:, -n:, 2] ** 2)
     nan = jnp.nan
-    out = {
-        "theta_min": jnp.where(tr.success, jnp.min(th, axis=1), nan),
-        "theta_max": jnp.where(tr.success, jnp.max(th, axis=1), nan),
-        "radius": jnp.where(tr.success, jnp.max(rad, axis=1), nan),
-        "theta_max_all": jnp.max(
-            jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1
-        ),
-        "success": tr.success,
-    }
-    if keep_trajectories:
-        out["trajectories"] = tr
-    return out
+    return PrecessionSweep(
+        theta_min=jnp.where(tr.success, jnp.min(th, axis=1), nan),
+        theta_max=jnp.where(tr.success, jnp.max(th, axis=1), nan),
+        radius=jnp.where(tr.success, jnp.max(rad, axis=1), nan),
+        theta_max_all=jnp.max(jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1),
+        success=tr.success,
+        trajectories=tr if keep_trajectories else None,
+    )
