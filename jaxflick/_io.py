@@ -8,10 +8,11 @@ previous version intact. A failure raises `OSError` naming the file.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 from pathlib import Path
 
-__all__ = ["save_figure", "write_text"]
+__all__ = ["finite_or_none", "save_figure", "write_text"]
 
 
 def _tmp(path: Path) -> Path:
@@ -51,3 +52,8 @@ def save_figure(fig, path, **savefig_kwargs) -> Path:
         return _commit(_tmp(path), path, lambda p: fig.savefig(p, format=fmt, **savefig_kwargs))
     finally:
         plt.close(fig)
+
+
+def finite_or_none(x):
+    """float(x), or None where x is NaN or infinite (null in JSON; `json` would write NaN)."""
+    return float(x) if math.isfinite(x) else None

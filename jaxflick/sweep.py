@@ -509,9 +509,9 @@ def _prep_loads(rows, options):
             phases=phases,
             **kw,
         )
-        out["F_x"].append(float(res["F_x"]))
-        out["M_x"].append(float(res["M_x"]))
-        out["rotation_rate"].append(float(res["omega"]))
+        out["F_x"].append(float(res.F_x))
+        out["M_x"].append(float(res.M_x))
+        out["rotation_rate"].append(float(res.omega))
     return {k: np.asarray(v) for k, v in out.items()}
 
 
@@ -527,7 +527,7 @@ def _compute_loads(inp, options):
                 p["speed"],
                 options["coefficients"],
             )
-            return {"F_x": r["F_x"], "M_x": r["M_x"], "rotation_rate": r["omega"]}
+            return {"F_x": r.F_x, "M_x": r.M_x, "rotation_rate": r.omega}
 
         out = jax.vmap(one)(inp)
     else:

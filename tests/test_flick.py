@@ -112,16 +112,16 @@ def test_rigid_swimmer_matches_hydrodynamics_issue(model):
     within 6% (measured: -0.9% and -4.3%; the centreline flagellum is 3-4% more resistant
     in rotation, test above), body counter-rotation within 3%."""
     fs = stokes.free_swimmer(CellBody(), FL, FLUID, 1.0)
-    omega = T_MOTOR / float(fs["M_x"])
+    omega = T_MOTOR / float(fs.M_x)
     ours = F.rigid_swimmer(model)
-    speed_ref = omega * float(fs["speed"])
+    speed_ref = omega * float(fs.speed)
     print(
         f"speed {1e6 * float(ours['speed']):.2f} vs {1e6 * speed_ref:.2f} um/s; motor rate "
         f"{float(ours['psi_dot']):.0f} vs {omega:.0f} rad/s"
     )
     assert float(ours["speed"]) == pytest.approx(speed_ref, rel=0.03)
     assert float(ours["psi_dot"]) == pytest.approx(omega, rel=0.06)
-    wx_ref = omega * float(fs["angular_velocity"][0])
+    wx_ref = omega * float(fs.angular_velocity[0])
     assert float(ours["xi"][3]) == pytest.approx(wx_ref, rel=0.03)
 
 

@@ -23,8 +23,8 @@ def test_rft_loads_vmapped_equal_per_run_calls_and_are_linear_in_speed(table):
     for i in range(table.n):
         pick = lambda t: jax.tree_util.tree_map(lambda x: x[i], t)
         ref = rft.loads_at_speed(pick(table.bodies()), pick(flags), Fluid(), table.speed[i])
-        assert float(loads.F_x[i]) == pytest.approx(float(ref["F_x"]), rel=1e-13)
-        assert float(loads.M_x[i]) == pytest.approx(float(ref["M_x"]), rel=1e-13)
+        assert float(loads.F_x[i]) == pytest.approx(float(ref.F_x), rel=1e-13)
+        assert float(loads.M_x[i]) == pytest.approx(float(ref.M_x), rel=1e-13)
     fast = runs.Runs(
         run_id=table.run_id,
         pre_flick=table.pre_flick,
@@ -118,8 +118,8 @@ def test_stokeslet_loads_match_the_swimmer_and_are_cached(tmp_path, monkeypatch)
     loads = fit.hook_loads(table, model="stokes", stokes_kwargs=kw)
     body = CellBody(length=table.body_length[0], width=table.body_width[0])
     ref = stokes.loads_at_speed(body, Flagellum(), Fluid(), table.speed[0], **kw)
-    assert float(loads.F_x[0]) == pytest.approx(float(ref["F_x"]), rel=1e-10)
-    assert float(loads.M_x[0]) == pytest.approx(float(ref["M_x"]), rel=1e-10)
+    assert float(loads.F_x[0]) == pytest.approx(float(ref.F_x), rel=1e-10)
+    assert float(loads.M_x[0]) == pytest.approx(float(ref.M_x), rel=1e-10)
     r = fit.hook_loads(table, model="rft")
     print(
         f"Stokeslet / 1D: F_x {float(loads.F_x[0] / r.F_x[0]):.3f} (paper ~1.3), "

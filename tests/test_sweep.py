@@ -213,9 +213,9 @@ def test_hook_loads_rft_matches_direct():
     for i in range(3):
         body = CellBody(length=pts.columns["body_length"][i], width=1.2e-6)
         ref = rft.loads_at_speed(body, Flagellum(), Fluid(), pts.columns["speed"][i])
-        np.testing.assert_allclose(res.values["F_x"][i], ref["F_x"], rtol=1e-13)
-        np.testing.assert_allclose(res.values["M_x"][i], ref["M_x"], rtol=1e-13)
-        np.testing.assert_allclose(res.values["rotation_rate"][i], ref["omega"], rtol=1e-13)
+        np.testing.assert_allclose(res.values["F_x"][i], ref.F_x, rtol=1e-13)
+        np.testing.assert_allclose(res.values["M_x"][i], ref.M_x, rtol=1e-13)
+        np.testing.assert_allclose(res.values["rotation_rate"][i], ref.omega, rtol=1e-13)
 
 
 def test_read_table_units(tmp_path):
@@ -351,5 +351,5 @@ def test_hook_loads_stokes_matches_direct():
     for i in range(2):
         body = CellBody(length=pts.columns["body_length"][i], width=1.2e-6)
         ref = stokes.loads_at_speed(body, Flagellum(), Fluid(), pts.columns["speed"][i], **res_kw)
-        np.testing.assert_allclose(res.values["F_x"][i], ref["F_x"], rtol=1e-12)
-        np.testing.assert_allclose(res.values["M_x"][i], ref["M_x"], rtol=1e-12)
+        np.testing.assert_allclose(res.values["F_x"][i], ref.F_x, rtol=1e-12)
+        np.testing.assert_allclose(res.values["M_x"][i], ref.M_x, rtol=1e-12)

@@ -75,9 +75,9 @@ def register(subparsers):
 def _main(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .._io import finite_or_none
     from ..flick import run_flick
     from ..params import CellBody
-    from ..reproduce._report import finite_or_none
 
     if args.frames < 3:
         raise ValueError(f"--frames = {args.frames} invalid; must be >= 3")

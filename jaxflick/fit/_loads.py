@@ -102,7 +102,7 @@ def hook_loads(
 
         def one(body, flag, speed):
             out = rft.loads_at_speed(body, flag, fluid, speed, coefficients)
-            return out["F_x"], out["M_x"]
+            return out.F_x, out.M_x
 
         return HookLoads(*jax.jit(jax.vmap(one))(bodies, flagella, runs.speed))
 
@@ -119,7 +119,7 @@ def hook_loads(
             body_i = jax.tree_util.tree_map(lambda x: x[i], bodies)
             flag_i = jax.tree_util.tree_map(lambda x: x[i], flagella)
             out = stokes.loads_at_speed(body_i, flag_i, fluid, runs.speed[i], **kw)
-            rows.append((float(out["F_x"]), float(out["M_x"])))
+            rows.append((float(out.F_x), float(out.M_x)))
         arr = np.asarray(rows)
         return {"F_x": arr[:, 0], "M_x": arr[:, 1]}
 

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..rod._quat import qmat
+from ..geometry import qmat
 from ._dynamics import (
     FlickSolution,
     body_forces,

@@ -30,9 +30,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ..rod._quat import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
-from ..rod._stepper import ros2_solve
-from ..stokes._resistance import rigid_modes, rigid_node_modes
+from ..geometry import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
+from ..rod import ros2_solve
+from ..stokes import rigid_modes, rigid_node_modes
 from ._model import (
     FlickSwimmer,
     _rod_body,

@@ -33,10 +33,8 @@ import numpy as np
 from .. import mesh
 from .._validate import check_range
 from ..params import CellBody, Flagellum, Fluid, Hook
-from ..rod._elastic import Rod, rod_from_shape
-from ..stokes._assembly import _assemble, pair_eps
-from ..stokes._kernels import dipole, rotlet, stokeslet
-from ..stokes._resistance import rigid_modes, rigid_node_modes
+from ..rod import Rod, rod_from_shape
+from ..stokes import assemble, dipole, pair_eps, rigid_modes, rigid_node_modes, rotlet, stokeslet
 from ._stiffness import AbstractHookStiffness, ConstantStiffness
 
 __all__ = [
@@ -229,7 +227,7 @@ def flick_swimmer(
         n_sub = int(np.ceil(float(np.max(rod.ds)) / float(np.max(node_eps))))
     if int(n_sub) < 1:
         raise ValueError(f"n_sub = {n_sub} is invalid: need >= 1")
-    a_bb = _assemble(bp, be) / fluid.viscosity
+    a_bb = assemble(bp, be) / fluid.viscosity
     inv = jnp.linalg.inv(a_bb)
     return FlickSwimmer(
         rod=rod,
@@ -377,7 +375,7 @@ def hydro_matrices(model: FlickSwimmer, x) -> HydroMatrices:
 def full_mobility(model: FlickSwimmer, x):
     """The whole symmetric mobility (3 n_b + 6n) of body points and rod nodes (for checks)."""
     mu = model.viscosity
-    a_bb = _assemble(model.body_points, model.body_eps) / mu
+    a_bb = assemble(model.body_points, model.body_eps) / mu
     sub = sub_points(x, model.rod.ds, model.n_sub)
     a_rb = _rod_body(sub, model.node_eps, model.body_points, model.body_eps, mu)
     a_rr = _rod_rod(sub, model.node_eps, mu)

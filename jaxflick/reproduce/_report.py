@@ -18,11 +18,6 @@ from pathlib import Path
 from .._io import write_text
 
 
-def finite_or_none(x):
-    """float(x), or None where x is NaN or infinite (null in JSON; `json` would write NaN)."""
-    return float(x) if math.isfinite(x) else None
-
-
 def _entries(tree, keys, path=()):
     if isinstance(tree, dict):
         if "ours" in tree and any(k in tree for k in keys):

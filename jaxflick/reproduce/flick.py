@@ -22,9 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .._io import save_figure
+from .._io import finite_or_none, save_figure
 from ._paper import KH_STAR
-from ._report import finite_or_none
 
 STIFF = 1.0
 ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplitude
