@@ -81,11 +81,11 @@ def test_report_tabulates_comparisons(tmp_path):
 
 
 def test_summary_keeps_stages_finished_earlier(tmp_path):
-    from jaxflick import __version__
+    from jaxflick._cache import code_hash
 
     marker = tmp_path / ".stages" / "hook.json"
     marker.parent.mkdir(parents=True)
-    marker.write_text(json.dumps({"quick": True, "version": __version__, "result": {"x": 1}}))
+    marker.write_text(json.dumps({"quick": True, "version": code_hash(), "result": {"x": 1}}))
     summary = reproduce(tmp_path, quick=True, stages=[])
     assert summary["stages"] == {"hook": {"x": 1}}
     # a marker from the other mode is not mixed in
