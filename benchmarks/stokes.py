@@ -1,4 +1,4 @@
-"""Benchmark the regularized-Stokeslet operators (issue 3, "Performance").
+"""Benchmark the regularized-Stokeslet operators.
 
 Run: `python benchmarks/stokes.py [--quick] [--full] [--out benchmarks/results_stokes.md]`.
 
