@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import jaxflick  # noqa: F401  (float64)
+from jaxflick import geometry as Q
 from jaxflick import rft
 from jaxflick import rod as R
 from jaxflick.params import Flagellum, Fluid
-from jaxflick.rod import _quat as Q
 
 FL = Flagellum()
 MU = 1e-3

@@ -7,14 +7,14 @@ import pytest
 from matplotlib.figure import Figure
 
 from jaxflick.cli import main
+from jaxflick.hook import critical_loads
 from jaxflick.params import EI_EULER_SON, EI_UNWOUND
 from jaxflick.plots import fig1_mean
-from jaxflick.plots._hydro import euler_critical
 
 
 def test_euler_critical_reference_values():
-    f_u, m_u = euler_critical(EI_UNWOUND)
-    f_d, m_d = euler_critical(EI_EULER_SON)
+    f_u, m_u = (float(x) for x in critical_loads(EI_UNWOUND, 100e-9))
+    f_d, m_d = (float(x) for x in critical_loads(EI_EULER_SON, 100e-9))
     # REFERENCES.md: EI_u -> 35.5 pN, 2262 pN nm; 1e-26 -> 9.87 pN, 628 pN nm
     np.testing.assert_allclose([f_u * 1e12, m_u * 1e21], [35.5, 2262], rtol=2e-3)
     np.testing.assert_allclose([f_d * 1e12, m_d * 1e21], [9.87, 628], rtol=2e-3)
@@ -31,7 +31,7 @@ def test_fig1_mean_lines_and_points():
     s = EI_EULER_SON / EI_UNWOUND
     np.testing.assert_allclose(yd / s + (xd / s) ** 2, 1, atol=1e-12)
     assert dashed.get_linestyle() == "--" and solid.get_linestyle() == "-"
-    f_cr, m_cr = euler_critical(EI_UNWOUND)
+    f_cr, m_cr = (float(x) for x in critical_loads(EI_UNWOUND, 100e-9))
     np.testing.assert_allclose(point.get_data(), [[2.4e-18 / m_cr], [1.7e-12 / f_cr]])
 
 
