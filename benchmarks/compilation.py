@@ -27,7 +27,7 @@ COMMANDS = {
         "--k-h",
         "1",
         "--duration",
-        "0.1e-3",
+        "0.1",
         "--frames",
         "3",
         "--resolution",

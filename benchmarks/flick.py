@@ -52,6 +52,7 @@ import jaxflick  # noqa: E402, F401
 from jaxflick import flick as F  # noqa: E402
 from jaxflick.flick import _dynamics as D  # noqa: E402
 from jaxflick.flick._model import contact_energy, contact_forces  # noqa: E402
+from jaxflick.params import HOOK_LENGTH, Motor  # noqa: E402
 from jaxflick.rod import sub_points  # noqa: E402
 from jaxflick.rod._stepper import GAMMA  # noqa: E402
 from jaxflick.stokes import rigid_node_modes  # noqa: E402
@@ -323,31 +324,33 @@ def _rod_resistance(model):
     return np.asarray(k.T @ jnp.linalg.solve(model.coupling.mobility(x, None), k))
 
 
-def _swimmer(res, k_h, torque, **kw):
+def _swimmer(res, k_h, torque, law=False, **kw):
     """The coupled swimmer at resolution `res` (hook, flagellum, body) with k_H = EI / (M L_H)
-    (L_H = 100 nm), further keywords to `flick_swimmer`."""
+    (L_H = 100 nm), the motor law of `run_flick` if `law`, further keywords to
+    `flick_swimmer`."""
+    motor = Motor(torque, knee_hz=1700.0, zero_hz=3400.0) if law else Motor(torque)
     return F.flick_swimmer(
         n_hook=res[0],
         n_flagellum=res[1],
         n_body=res[2],
-        motor_torque=torque,
-        hook_stiffness=F.ConstantStiffness(k_h * torque * 1e-7),
+        motor=motor,
+        hook_stiffness=F.ConstantStiffness(k_h * torque * HOOK_LENGTH),
         **kw,
     )
 
 
 def quadrature_rows(res):
     """Resistance and free-swimming rigid swimmer: per-node against uniform quadrature."""
-    kw = dict(n_hook=res[0], n_flagellum=res[1], n_body=res[2], motor_torque=2000e-21)
+    kw = dict(n_hook=res[0], n_flagellum=res[1], n_body=res[2], motor=Motor(2000e-21))
     uni, per = F.flick_swimmer(n_sub="uniform", **kw), F.flick_swimmer(n_sub="per_node", **kw)
     ru, rp = _rod_resistance(uni), _rod_resistance(per)
     su, sp = F.rigid_swimmer(uni), F.rigid_swimmer(per)
     names = ["R_Fx Ux", "R_Fy Uy", "R_Fz Uz", "R_Tx Wx", "R_Ty Wy", "R_Tz Wz"]
     rows = [(nm, ru[i, i], rp[i, i]) for i, nm in enumerate(names)]
     rows.append(("R_Fx Wx (thrust coupling)", ru[0, 3], rp[0, 3]))
-    rows.append(("free rigid swimmer: speed (um/s)", 1e6 * su["speed"], 1e6 * sp["speed"]))
+    rows.append(("free rigid swimmer: speed (um/s)", 1e6 * su.speed, 1e6 * sp.speed))
     hz = 1 / (2 * np.pi)
-    rows.append(("free rigid swimmer: motor rate (Hz)", hz * su["psi_dot"], hz * sp["psi_dot"]))
+    rows.append(("free rigid swimmer: motor rate (Hz)", hz * su.psi_dot, hz * sp.psi_dot))
     pts = (sum(uni.n_sub), sum(per.n_sub))
     return rows, pts
 
@@ -541,8 +544,7 @@ def main_profile(args):
     ]
     lines += profile_lines("Forward run, k_H = 1, state at 0.3 ms from a 2.9 deg tilt", p_fwd)
     if args.contact:
-        law = dict(motor_knee=2 * np.pi * 1700.0, motor_zero_speed=2 * np.pi * 3400.0)
-        flick = _swimmer(res, 0.25, torque, **law)
+        flick = _swimmer(res, 0.25, torque, law=True)
         d = np.load(args.contact)
         e = [float(contact_energy(flick, D._x_of(flick, jnp.asarray(y)))) for y in d["ys"]]
         i = int(np.flatnonzero(np.asarray(e) > 0)[0])

@@ -28,6 +28,7 @@ from scipy.integrate import solve_ivp
 from jaxflick import stability as st
 from jaxflick import swim
 from jaxflick.stability._critical import _scan_grid
+from jaxflick.swim import _simulate as swim_simulate
 
 # ------------------------------------------------------------------ NumPy/SciPy reference
 
@@ -38,7 +39,7 @@ class NumpySwimmer:
     def __init__(self, sw: swim.Swimmer, k_h: float):
         Rc, Rf, tau = sw._scaled()
         self.Rc, self.Rf, self.tau = np.asarray(Rc), np.asarray(Rf), float(tau)
-        self.sgn = float(np.sign(sw.motor_torque))
+        self.sgn = float(np.sign(sw.hook_torque_x))
         self.set_k(k_h)
 
     def set_k(self, k_h):
@@ -215,7 +216,7 @@ def main():
     run(ks).block_until_ready()
     comp = time.perf_counter() - t0
     tj = _timeit(lambda: run(ks).block_until_ready(), 2)
-    T = float(swim._aligned_revolution(sw, *sw._scaled()[:2]))
+    T = float(swim_simulate._aligned_revolution(sw, *sw._scaled()[:2]))
     n_base = 4 if args.quick else 8  # SciPy runs timed on a subset, scaled to n_k
     t0 = time.perf_counter()
     for k in np.asarray(ks[:n_base]):

@@ -1,3 +1,5 @@
+"""The command line: sub-commands, lab units, `jaxflick fit` and `jaxflick synth` end to end."""
+
 import json
 import re
 import subprocess
@@ -108,6 +110,161 @@ def test_flick_command_takes_lab_units(monkeypatch):
     assert cli.main(argv) == 2
     assert seen["duration"] == pytest.approx(15e-3) and seen["tau"] == pytest.approx(4e-3)
     assert seen["t_wind"] == pytest.approx(2e-3)
-    assert seen["motor_torque"] == pytest.approx(1500e-21)
+    assert float(seen["motor"].torque) == pytest.approx(1500e-21)
+    assert seen["motor"].knee_hz == pytest.approx(1700.0)
     assert float(seen["body"].length) == pytest.approx(3.0e-6)
     assert float(seen["body"].width) == pytest.approx(1.0e-6)
+
+
+TABLE = """# source: hand-written test table (not real data)
+run_id,phase,body_length_um,body_width_um,speed_um_per_s
+a1,pre-flick,3.1,1.2,90
+a2,pre-flick,3.4,1.1,70
+b1,post-flick,2.9,1.1,45.5
+b2,post-flick,3.0,1.25,80
+"""
+
+
+@pytest.mark.validation
+def test_fit_command_prints_a_table_and_writes_json(tmp_path, capsys):
+    path = tmp_path / "runs.csv"
+    path.write_text(TABLE)
+    out = tmp_path / "fits.json"
+    rc = cli.main(
+        [
+            "fit",
+            str(path),
+            "--loads",
+            "rft",
+            "--criterion",
+            "euler",
+            "--stiffness",
+            "two",
+            "--bootstrap",
+            "0",
+            "--json",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "euler criterion, two stiffness" in text
+    for name in ("EI_u", "EI_w", "sharpness", "profile likelihood", "labels allow"):
+        assert name in text
+    # the labels (pre-flick flicked, post-flick not) bound EI_u from above, EI_w from below
+    assert "upper bound only" in text and "lower bound only" in text
+    assert "SYNTHETIC" not in text  # a real table is not labelled synthetic
+    fits = json.loads(out.read_text())
+    p = fits["euler/two"]["parameters"]
+    assert p["EI_u"]["kind"] == "upper bound" and p["EI_u"]["estimate"] is None
+    assert p["EI_u"]["interval_95"][1] > 0
+    assert fits["euler/two"]["synthetic"] is False
+
+
+def _flick_table(tmp_path):
+    rows = [TABLE.splitlines()[1] + ",flick"]
+    speeds = [20, 30, 40, 50, 60, 70, 80, 90]
+    for i, u in enumerate(speeds):
+        for phase in ("pre-flick", "post-flick"):
+            flick = "yes" if u > (45 if phase == "pre-flick" else 75) else "no"
+            rows.append(f"{phase[:3]}{i},{phase},3.2,1.2,{u + i % 3},{flick}")
+    path = tmp_path / "runs.csv"
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_fit_command_with_a_flick_column(tmp_path, capsys):
+    """End to end on a table in the schema with a flick column: flicks in both phases, so
+    both stiffnesses come out as values with intervals (Euler criterion: no k_H* needed)."""
+    path = _flick_table(tmp_path)
+    rc = cli.main(
+        [
+            "fit",
+            str(path),
+            "--loads",
+            "rft",
+            "--criterion",
+            "euler",
+            "--stiffness",
+            "two",
+            "--json",
+            str(tmp_path / "f.json"),
+        ]
+    )
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "16 runs (8 pre-flick, 7 ending in a flick)" in text
+    fits = json.loads((tmp_path / "f.json").read_text())
+    for name in ("EI_u", "EI_w"):
+        p = fits["euler/two"]["parameters"][name]
+        assert p["kind"] == "value"
+        assert p["interval_95"][0] < p["estimate"] < p["interval_95"][1]
+
+
+@pytest.mark.slow
+def test_fit_command_with_both_criteria_prints_the_likelihood_ratio(tmp_path, capsys):
+    path = _flick_table(tmp_path)
+    rc = cli.main(
+        [
+            "fit",
+            str(path),
+            "--loads",
+            "rft",
+            "--stiffness",
+            "two",
+            "--json",
+            str(tmp_path / "f.json"),
+        ]
+    )
+    assert rc == 0
+    assert "log likelihood ratio dynamic/Euler" in capsys.readouterr().out
+    assert "dynamic_vs_euler/two" in json.loads((tmp_path / "f.json").read_text())
+
+
+def test_fit_command_errors_name_the_file_row_and_column(tmp_path, capsys):
+    path = tmp_path / "bad.csv"
+    path.write_text(TABLE.replace("b1,post-flick", "b1,mid-flick"))
+    assert cli.main(["fit", str(path), "--loads", "rft"]) == 2
+    err = capsys.readouterr().err
+    assert "bad.csv, row 3 (line 5), column 'phase': unknown phase 'mid-flick'" in err
+
+
+def test_fit_command_needs_exactly_one_table(capsys):
+    assert cli.main(["fit"]) == 2
+    assert "exactly one" in capsys.readouterr().err
+
+
+def test_help_texts_are_complete():
+    parser = cli.build_parser()
+    sub = parser._subparsers._group_actions[0].choices
+    for name in ("fit", "synth"):
+        assert sub[name].description
+        for action in sub[name]._actions:
+            if action.dest not in ("help",):
+                assert action.help, (name, action.dest)
+
+
+def test_synth_writes_a_table_with_its_truth(tmp_path, capsys):
+    out = tmp_path / "s.csv"
+    argv = [
+        "synth",
+        "--ei-u",
+        "8e-27",
+        "--ei-w",
+        "2e-26",
+        "--criterion",
+        "euler",
+        "--noise",
+        "0.1",
+        "--n-runs",
+        "12",
+        "--seed",
+        "4",
+        "--out",
+        str(out),
+    ]
+    assert cli.main(argv) == 0
+    assert "12 SYNTHETIC runs" in capsys.readouterr().out
+    text = out.read_text()
+    assert "# truth.criterion: euler" in text and "# truth.EI_w: 2e-26" in text
+    assert "# generator.noise: 0.1" in text and "# synthetic: true" in text

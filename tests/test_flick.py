@@ -18,7 +18,7 @@ import jaxflick  # noqa: F401  (float64)
 from jaxflick import flick as F
 from jaxflick import geometry, stokes
 from jaxflick import rod as R
-from jaxflick.params import CellBody, Flagellum, Fluid, Hook
+from jaxflick.params import CellBody, Flagellum, Fluid, Hook, Motor
 from jaxflick.stokes._resistance import rigid_node_modes
 
 FL, FLUID, HOOK = Flagellum(), Fluid(), Hook()
@@ -27,7 +27,7 @@ T_MOTOR = 2000e-21
 
 @pytest.fixture(scope="module")
 def model():
-    return F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor_torque=T_MOTOR)
+    return F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor=Motor(T_MOTOR))
 
 
 @pytest.mark.validation
@@ -121,13 +121,13 @@ def test_rigid_swimmer_matches_hydrodynamics_issue(model):
     ours = F.rigid_swimmer(model)
     speed_ref = omega * float(fs.speed)
     print(
-        f"speed {1e6 * float(ours['speed']):.2f} vs {1e6 * speed_ref:.2f} um/s; motor rate "
-        f"{float(ours['psi_dot']):.0f} vs {omega:.0f} rad/s"
+        f"speed {1e6 * float(ours.speed):.2f} vs {1e6 * speed_ref:.2f} um/s; motor rate "
+        f"{float(ours.psi_dot):.0f} vs {omega:.0f} rad/s"
     )
-    assert float(ours["speed"]) == pytest.approx(speed_ref, rel=0.03)
-    assert float(ours["psi_dot"]) == pytest.approx(omega, rel=0.06)
+    assert float(ours.speed) == pytest.approx(speed_ref, rel=0.03)
+    assert float(ours.psi_dot) == pytest.approx(omega, rel=0.06)
     wx_ref = omega * float(fs.angular_velocity[0])
-    assert float(ours["xi"][3]) == pytest.approx(wx_ref, rel=0.03)
+    assert float(ours.xi[3]) == pytest.approx(wx_ref, rel=0.03)
 
 
 def test_schur_route_equals_whole_mobility_route(model):
@@ -140,7 +140,7 @@ def test_schur_route_equals_whole_mobility_route(model):
     a = F.full_mobility(model, x)
     nb = model.body_points.shape[0]
     # rigid velocities of all points, loads from the whole mobility
-    xi, wd = rig["xi"], rig["psi_dot"]
+    xi, wd = rig.xi, rig.psi_dot
     ub = xi[:3] + jnp.cross(xi[3:], model.body_points)
     ex = jnp.array([1.0, 0, 0])
     ur = xi[:3] + jnp.cross(xi[3:] + wd * ex, x)
@@ -170,20 +170,21 @@ def test_force_and_torque_balance_and_motor_torque(model):
     print("balance residual (force, torque)", res)
     assert res[0] < 1e-8 and res[1] < 1e-8
     st = F.instantaneous(model, 0.0, v)
-    joint = st["loads"][0, 3:] - st["elastic"][0, 3:]
+    joint = st.loads[0, 3:] - st.elastic[0, 3:]
     assert float(joint[0]) == pytest.approx(T_MOTOR, rel=1e-9)
 
 
+@pytest.mark.validation
 def test_pretwist_transmits_motor_torque(model):
     """With the hook's static pre-twist the elastic torque at the base balances the motor
     torque to the discretization's accuracy (2 sin(phi/2) twist strain: ~5%)."""
     st = F.instantaneous(model, 0.0, F.initial_state(model, 0.0))
-    assert float(-st["elastic"][0, 3]) == pytest.approx(T_MOTOR, rel=0.08)
+    assert float(-st.elastic[0, 3]) == pytest.approx(T_MOTOR, rel=0.08)
 
 
 def test_bad_input():
-    with pytest.raises(ValueError, match="motor_torque"):
-        F.flick_swimmer(motor_torque=0.0)
+    with pytest.raises(ValueError, match="motor.torque"):
+        F.flick_swimmer(motor=Motor(1e-22))
     with pytest.raises(ValueError, match="n_body"):
         F.flick_swimmer(n_body=10)
     with pytest.raises(ValueError, match="n_hook"):
@@ -240,7 +241,7 @@ def test_full_model_stability_brackets_linearized_k_star():
 
     def envelope(k_h):
         r = F.run_flick(k_h, duration=15e-3, n_save=61, cache=False)
-        ts, h = r["ts"], r["hook_angle"]
+        ts, h = r.ts, r.hook_angle
         return [float(np.max(h[(ts >= a) & (ts < a + 1e-3)])) for a in np.arange(0, 15e-3, 1e-3)]
 
     stable, unstable = envelope(0.7), envelope(0.35)
@@ -249,17 +250,26 @@ def test_full_model_stability_brackets_linearized_k_star():
     assert np.mean(unstable[-3:]) > 1.2 * np.mean(unstable[:3])  # measured 1.36
 
 
+def _law(knee, zero, torque=T_MOTOR):
+    """`Motor` with its torque-speed law given in rad/s (the motor's own unit is Hz)."""
+    return Motor(torque, knee_hz=knee / (2 * np.pi), zero_hz=zero / (2 * np.pi))
+
+
 def test_motor_torque_speed_law():
-    """Constant up to the knee, linear to zero at the zero-torque speed (driven sense)."""
-    m = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60, motor_knee=1e4, motor_zero_speed=2e4)
+    """Constant up to the knee, linear to zero at the zero-torque speed (driven sense);
+    the law in Hz (`params.Motor`), the rate in rad/s."""
+    motor = Motor(T_MOTOR, knee_hz=1e4 / (2 * np.pi), zero_hz=2e4 / (2 * np.pi))
+    m = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60, motor=motor)
     t = [float(m.motor_torque_at(w)) / T_MOTOR for w in (-5e3, 5e3, 1e4, 1.5e4, 2e4, 2.5e4)]
     np.testing.assert_allclose(t, [1, 1, 1, 0.5, 0, -0.5], atol=1e-12)
     const = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60)
     assert float(const.motor_torque_at(1e9)) == T_MOTOR
-    with pytest.raises(ValueError, match="motor_knee"):
-        F.flick_swimmer(motor_knee=1e4)
-    with pytest.raises(ValueError, match="motor_knee"):
-        F.flick_swimmer(motor_knee=3e4, motor_zero_speed=2e4)
+    with pytest.raises(ValueError, match="knee_hz"):
+        Motor(T_MOTOR, knee_hz=1e4)
+    with pytest.raises(ValueError, match="knee_hz"):
+        Motor(T_MOTOR, knee_hz=3e4, zero_hz=2e4)
+    with pytest.raises(ValueError, match="motor"):
+        F.flick_swimmer(motor=T_MOTOR)
 
 
 @pytest.mark.validation
@@ -272,12 +282,12 @@ def test_joint_solve_follows_the_torque_speed_law(model):
 
     def rate(m):
         st = F.instantaneous(m, 0.0, v)
-        return float(st["psi_dot"]), st
+        return float(st.psi_dot), st
 
     def with_torque(t, **kw):
         return eqx.tree_at(
-            lambda mm: mm.motor_torque,
-            F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor_torque=T_MOTOR, **kw),
+            lambda mm: mm.motor.torque,
+            F.flick_swimmer(n_hook=10, n_flagellum=30, n_body=200, motor=Motor(T_MOTOR), **kw),
             jnp.asarray(t),
         )
 
@@ -290,9 +300,7 @@ def test_joint_solve_follows_the_torque_speed_law(model):
         n_hook=10,
         n_flagellum=30,
         n_body=200,
-        motor_torque=T_MOTOR,
-        motor_knee=knee,
-        motor_zero_speed=zero,
+        motor=_law(knee, zero),
     )
     # psi = a + b T0 (zero - psi) / (zero - knee)
     c = b * T_MOTOR / (zero - knee)
@@ -300,16 +308,14 @@ def test_joint_solve_follows_the_torque_speed_law(model):
     w, st = rate(law)
     print(f"constant-torque rate {w1:.1f}, with the law {w:.1f} (closed form {expect:.1f})")
     assert w == pytest.approx(expect, rel=1e-8)
-    joint = st["loads"][0, 3] - st["elastic"][0, 3]
+    joint = st.loads[0, 3] - st.elastic[0, 3]
     assert float(joint) == pytest.approx(float(law.motor_torque_at(w)), rel=1e-8)
     assert np.all(F.balance_residual(law, 0.0, v) < 1e-8)
     high = F.flick_swimmer(
         n_hook=10,
         n_flagellum=30,
         n_body=200,
-        motor_torque=T_MOTOR,
-        motor_knee=2 * w1,
-        motor_zero_speed=3 * w1,
+        motor=_law(2 * w1, 3 * w1),
     )
     assert rate(high)[0] == pytest.approx(w1, rel=1e-12)
 
@@ -322,13 +328,13 @@ def test_motor_resists_past_its_zero_torque_speed(model):
     intersection of psi_dot = a + b T with the law's falling branch, beyond the zero-torque
     speed, where the joint delivers the law's negative (resisting) torque."""
     v = F.initial_state(
-        eqx.tree_at(lambda mm: mm.motor_torque, model, jnp.asarray(-3 * T_MOTOR)), 0.2, 0.4
+        eqx.tree_at(lambda mm: mm.motor.torque, model, jnp.asarray(-3 * T_MOTOR)), 0.2, 0.4
     )
 
     def rate(m):
-        return float(F.instantaneous(m, 0.0, v)["psi_dot"])
+        return float(F.instantaneous(m, 0.0, v).psi_dot)
 
-    a = rate(eqx.tree_at(lambda mm: mm.motor_torque, model, jnp.asarray(0.0)))
+    a = rate(eqx.tree_at(lambda mm: mm.motor.torque, model, jnp.asarray(0.0)))
     b = (rate(model) - a) / T_MOTOR
     knee, zero = 0.1 * a, 0.18 * a
     assert a > 0 and b > 0
@@ -336,15 +342,13 @@ def test_motor_resists_past_its_zero_torque_speed(model):
         n_hook=10,
         n_flagellum=30,
         n_body=200,
-        motor_torque=T_MOTOR,
-        motor_knee=knee,
-        motor_zero_speed=zero,
+        motor=_law(knee, zero),
     )
     c = b * T_MOTOR / (zero - knee)
     expect = (a + c * zero) / (1 + c)
     st = F.instantaneous(law, 0.0, v)
-    w = float(st["psi_dot"])
-    torque = float(st["loads"][0, 3] - st["elastic"][0, 3])
+    w = float(st.psi_dot)
+    torque = float(st.loads[0, 3] - st.elastic[0, 3])
     print(f"a = {a:.0f} rad/s, zero-torque speed {zero:.0f}, rate {w:.0f}, torque {torque:.3e}")
     assert w == pytest.approx(expect, rel=1e-8)
     assert w > zero
@@ -450,13 +454,13 @@ def test_hook_resolution_study():
         r = F.run_flick(
             0.25, duration=2e-3, n_save=21, resolution=(nh, 12, 100), tilt=0.3, cache=False
         )
-        out[nh] = (r["hook_angle"], r["flagellum_angle"])
+        out[nh] = (r.hook_angle, r.flagellum_angle)
         print(
             nh,
             "hook",
-            np.round(r["hook_angle"][::4], 2),
+            np.round(r.hook_angle[::4], 2),
             "flag",
-            np.round(r["flagellum_angle"][::4], 2),
+            np.round(r.flagellum_angle[::4], 2),
         )
     for nh, tol in ((20, 3.0), (10, 6.0)):
         for a, b in zip(out[nh], out[40]):
@@ -498,7 +502,7 @@ def _saved_state_speed(m, sol, i0):
     """Mean of the instantaneous body speeds (`instantaneous`) at the saved states from i0."""
     return -np.mean(
         [
-            float(F.instantaneous(m, t, jnp.asarray(v))["xi"][0])
+            float(F.instantaneous(m, t, jnp.asarray(v)).xi[0])
             for t, v in zip(sol.ts[i0:], sol.ys[i0:])
         ]
     )
@@ -555,7 +559,7 @@ def test_short_run_keeps_force_and_torque_balance(short_runs):
     for t, v in zip(sol.ts, sol.ys):
         assert np.all(F.balance_residual(m, t, v) < 1e-8)
     st = F.instantaneous(m, sol.ts[-1], jnp.asarray(sol.ys[-1]))
-    assert float(st["loads"][0, 3] - st["elastic"][0, 3]) == pytest.approx(T_MOTOR, rel=1e-9)
+    assert float(st.loads[0, 3] - st.elastic[0, 3]) == pytest.approx(T_MOTOR, rel=1e-9)
     hook_angle, _ = F.deflection(m, sol)
     print("hook angle", np.round(hook_angle, 2), "steps", sol.num_steps)
     assert np.max(hook_angle) < 6.0
@@ -600,16 +604,16 @@ def test_per_node_quadrature_counts_and_rigid_swimmer():
     """Per-node quadrature: one point per hook node (5 nm apart, below their 16.5 nm blob),
     ceil(ds / eps) per flagellum node; the free rigid swimmer's speed and motor rate change
     by less than 1% against the same count on every node (benchmarks/results_flick.md)."""
-    kw = dict(n_hook=20, n_flagellum=12, n_body=60, motor_torque=T_MOTOR)
+    kw = dict(n_hook=20, n_flagellum=12, n_body=60, motor=Motor(T_MOTOR))
     per, uni = F.flick_swimmer(n_sub="per_node", **kw), F.flick_swimmer(n_sub="uniform", **kw)
     ds_f = float(FL.length) / 12
     nf = int(np.ceil(ds_f / (1.65 * float(FL.filament_radius))))
     assert per.n_sub == (1,) * 20 + (nf,) * 13
     assert uni.n_sub == (nf,) * 33
     a, b = F.rigid_swimmer(per), F.rigid_swimmer(uni)
-    print("speed", float(a["speed"] / b["speed"]), "rate", float(a["psi_dot"] / b["psi_dot"]))
-    assert float(a["speed"]) == pytest.approx(float(b["speed"]), rel=0.01)
-    assert float(a["psi_dot"]) == pytest.approx(float(b["psi_dot"]), rel=0.01)
+    print("speed", float(a.speed / b.speed), "rate", float(a.psi_dot / b.psi_dot))
+    assert float(a.speed) == pytest.approx(float(b.speed), rel=0.01)
+    assert float(a.psi_dot) == pytest.approx(float(b.psi_dot), rel=0.01)
     with pytest.raises(ValueError, match="n_sub"):
         F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60, n_sub=(1, 2))
 
@@ -631,7 +635,7 @@ def test_coloured_elastic_jacobian_equals_jacfwd():
     )
     from jaxflick.flick._model import contact_energy
 
-    m = F.flick_swimmer(n_hook=4, n_flagellum=6, n_body=60, motor_torque=T_MOTOR)
+    m = F.flick_swimmer(n_hook=4, n_flagellum=6, n_body=60, motor=Motor(T_MOTOR))
     v = F.initial_state(m, 0.4, azimuth=0.3)
     rng = np.random.default_rng(1)
     v = v + 1e-3 * jnp.asarray(rng.standard_normal(v.shape))

@@ -1,15 +1,21 @@
 """Hook (Kirchhoff rod, Eq 3): exact solution, order, inverse map, linear response, inputs.
 
-Tolerances are stated at each assertion. Slow/extended checks live in test_hook_validation.py.
-"""
+Tolerances are stated at each assertion.
+
+Also: validation against independent references (SciPy integration of a lab-frame ODE, the
+Greenhill buckling load, paper claims of Appendix A and Fig 7, autodiff consistency) and the
+long studies (slow)."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 from helpers import central_difference, convergence_order
+from scipy.integrate import solve_ivp
+from scipy.linalg import eigh_tridiagonal
 
 from jaxflick import hook
+from jaxflick.params import EI_UNWOUND, Hook
 
 
 def test_exact_solution_grid():
@@ -210,7 +216,7 @@ def test_linear_response_gradient():
     k0 = 0.6
     f = lambda k: jnp.stack(hook.linear_response(k, n_fit=11))
     # forward mode (what a Newton iteration on k_h uses); reverse mode through the same
-    # integration is checked on end_angles in test_hook_validation.py
+    # integration is checked on end_angles below (against SciPy)
     jf = jax.jacfwd(f)(k0)
     fd = central_difference(lambda k: np.asarray(f(k)), k0)
     np.testing.assert_allclose(np.asarray(jf), fd, rtol=1e-6, atol=1e-9)
@@ -253,3 +259,331 @@ def test_phi_limit_false_matches_away_from_theta_zero():
     assert float(b[1][2]) == 0.0 and float(b[0][2]) == 0.0
     with pytest.raises(ValueError, match="phi_limit"):
         hook.end_angles(0.5, 0.1, phi_limit="yes")
+
+
+def _lab_rhs(s, y, F, gamma):
+    M, d1, d2, d3 = y[0:3], y[3:6], y[6:9], y[9:12]
+    # Eq 1 inverted (unit EI): kappa = (M.d1) d1 + (M.d2) d2 + (M.d3 / gamma) d3
+    kap = np.dot(M, d1) * d1 + np.dot(M, d2) * d2 + np.dot(M, d3) / gamma * d3
+    dM = -np.cross(d3, F)  # Eq 2: M' + d3 x F = 0, F' = 0
+    return np.concatenate([dM, np.cross(kap, d1), np.cross(kap, d2), np.cross(kap, d3), d3])
+
+
+def _scipy_end(k_h, m, F, gamma, sign=1.0):
+    M0 = np.array([sign, 0.0, m]) / k_h
+    y0 = np.concatenate([M0, [0, 1, 0], [0, 0, 1], [1, 0, 0], [0, 0, 0]])
+    sol = solve_ivp(
+        _lab_rhs,
+        (0, 1),
+        y0,
+        args=(np.asarray(F, float), gamma),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-13,
+    )
+    return sol.y[9:12, -1], sol.y[12:15, -1]
+
+
+CASES = [
+    (0.5, 0.3, (0.0, 0.0, 0.0), 0.6, 1.0),
+    (0.4, 0.2, (0.1, 0.0, 0.08), 1.0, 1.0),
+    (0.7, 0.45, (-2.0, 0.5, 1.5), 1.7, -1.0),
+    (1 / 3, 0.5, (1.0, -0.3, 0.8), 0.8, 1.0),
+    (1.5, 0.1, (3.0, 0.0, -2.0), 2.5, -1.0),
+]
+
+
+@pytest.mark.parametrize("k_h, m, F, gamma, sign", CASES)
+def test_against_scipy_lab_frame(k_h, m, F, gamma, sign):
+    """gamma != 1, F != 0: d3(L_H) and x(L_H) equal SciPy DOP853 (rtol 1e-12) to 1e-7.
+
+    RK4 with n_steps = 1024 and Tsit5 at rtol = 1e-11 both; measured errors ~1e-11.
+    """
+    d3_ref, x_ref = _scipy_end(k_h, m, F, gamma, sign)
+    for solver, kw in (("rk4", dict(n_steps=1024)), ("tsit5", dict(rtol=1e-11, atol=1e-13))):
+        sol = hook.solve(
+            k_h, m, force=F, gamma=gamma, motor_sign=sign, n_save=2, solver=solver, **kw
+        )
+        e_d = float(np.max(np.abs(np.asarray(sol.d3[-1]) - d3_ref)))
+        e_x = float(np.max(np.abs(np.asarray(sol.x[-1]) - x_ref)))
+        print(f"{solver}: |d3 - scipy| = {e_d:.1e}, |x - scipy| = {e_x:.1e}")
+        assert e_d < 1e-7 and e_x < 1e-7
+        th, ph = hook.end_angles(k_h, m, force=F, gamma=gamma, motor_sign=sign, solver=solver, **kw)
+        th_r, ph_r = hook.angles_from_direction(jnp.asarray(d3_ref))
+        assert abs(float(th - th_r)) < 1e-7 and abs(float(ph - ph_r)) < 1e-7
+
+
+# ---------------------------------------------------------------------------------------------
+# Euler / Greenhill criterion, derived independently
+# ---------------------------------------------------------------------------------------------
+
+
+def _greenhill_first_load(M, EI=1.0, L=1.0, n=3000):
+    """Smallest compressive F with a nonzero solution of EI w'' - i M w' + F w = 0, w(0)=w(L)=0.
+
+    Central finite differences on n interior points turn it into the Hermitian eigenproblem
+    (-EI D2 + i M D1) w = F w; a diagonal unitary (phases) makes the tridiagonal matrix real
+    symmetric with off-diagonals |a|. Second-order error, removed by Richardson (n, 2n).
+    """
+
+    def lowest(n):
+        h = L / (n + 1)
+        off = abs(complex(-EI / h**2, M / (2 * h)))
+        diag = np.full(n, 2 * EI / h**2)
+        return eigh_tridiagonal(
+            diag, np.full(n - 1, off), eigvals_only=True, select="i", select_range=(0, 0)
+        )[0]
+
+    f1, f2 = lowest(n), lowest(2 * n + 1)  # h halves exactly: (n+1) -> 2(n+1)
+    return (4 * f2 - f1) / 3
+
+
+def test_euler_criterion_matches_greenhill_derivation():
+    """F_crit(M) from the linearized rod equals the criterion's boundary to 1e-6 (relative)."""
+    EI, L = 1.0, 1.0
+    f_cr, m_cr = (float(x) for x in hook.critical_loads(EI, L))
+    for M in (0.0, 0.3 * m_cr, 0.6 * m_cr, 0.9 * m_cr):
+        F = _greenhill_first_load(M, EI, L)
+        crit = float(hook.euler_criterion(F, M, EI, L))
+        print(f"M/M_cr = {M / m_cr:.1f}: F_buckle/F_cr = {F / f_cr:.8f}, criterion = {crit:.8f}")
+        assert abs(crit - 1.0) < 1e-6
+
+
+def test_euler_constants_for_the_hook():
+    """EI_u = 3.6e-26 N m^2, L_H = 100 nm: F_cr = 35.5 pN, M_cr = 2262 pN nm (docs/references.md).
+
+    Tolerance: the quoted rounding (0.05 pN, 0.5 pN nm); also EI = 1e-26: 9.87 pN, 628 pN nm.
+    """
+    f_cr, m_cr = hook.critical_loads(EI_UNWOUND, 100e-9)
+    assert abs(float(f_cr) * 1e12 - 35.5) < 0.05
+    assert abs(float(m_cr) * 1e21 - 2262) < 0.5
+    f_cr, m_cr = hook.critical_loads(1e-26, 100e-9)
+    assert abs(float(f_cr) * 1e12 - 9.87) < 0.005
+    assert abs(float(m_cr) * 1e21 - 628) < 0.5
+    assert float(
+        hook.euler_criterion(0.0, 2 * np.pi * EI_UNWOUND / 100e-9, EI_UNWOUND, 100e-9)
+    ) == pytest.approx(1.0, rel=1e-14)
+
+
+def test_euler_load_scale_reaches_the_line():
+    """q from `euler_load_scale` puts (q F, q M) on the Greenhill line (1e-12), and the limits:
+    pure compression q = F_cr/F, pure torque q = M_cr/|M|, tension without torque inf."""
+    EI, L = EI_UNWOUND, 100e-9
+    f_cr, m_cr = (float(x) for x in hook.critical_loads(EI, L))
+    for F, M in ((1.7e-12, 2.48e-18), (-0.5e-12, 1e-18), (30e-12, 0.0), (0.0, -3e-18)):
+        q = float(hook.euler_load_scale(F, M, EI, L))
+        assert float(hook.euler_criterion(q * F, q * M, EI, L)) == pytest.approx(1.0, abs=1e-12)
+    assert float(hook.euler_load_scale(30e-12, 0.0, EI, L)) == pytest.approx(f_cr / 30e-12)
+    assert float(hook.euler_load_scale(0.0, -3e-18, EI, L)) == pytest.approx(m_cr / 3e-18)
+    assert float(hook.euler_load_scale(-1e-12, 0.0, EI, L)) == np.inf
+
+
+# ---------------------------------------------------------------------------------------------
+# Paper claims (Appendix A)
+# ---------------------------------------------------------------------------------------------
+
+
+def test_linear_fit_errors_and_coefficients_vs_paper():
+    """The linear fits are within 5% where theta < 55 deg and phi < 100 deg (Appendix A).
+
+    Checked against our own ODE angles over 0 < 1/k_h <= 3, m in [0, 0.5] (21 points).
+    We find (anchored fit) max errors 4.68% (theta) and 2.74% (phi); asserted < 5% and to
+    +-0.1 percentage points of these values. Differences to Eq A1 are printed.
+    """
+    u = np.linspace(0.05, 3.0, 60)
+    d = hook.linear_fit_data(1 / u, n_fit=21)
+    th, ph = np.asarray(d["theta"]), np.asarray(d["phi"])
+    inside = (np.degrees(th) < 55) & (np.degrees(ph) < 100)
+    e_t = np.abs(np.asarray(d["theta_fit"]) - th)[:, 1:] / th[:, 1:]
+    e_p = np.abs(np.asarray(d["phi_fit"]) - ph) / np.abs(ph)
+    et, ep = e_t[inside[:, 1:]].max(), e_p[inside].max()
+    print(f"max theta {np.degrees(th).max():.1f} deg, max phi {np.degrees(ph).max():.1f} deg")
+    print(
+        f"linear-fit max error inside theta<55, phi<100: theta {100 * et:.2f}%, "
+        f"phi {100 * ep:.2f}% (paper: < 5%)"
+    )
+    assert et < 0.05 and ep < 0.05
+    assert abs(100 * et - 4.68) < 0.1 and abs(100 * ep - 2.74) < 0.1
+    ours = d["coefficients"]
+    paper = hook.paper_coefficients(1 / u)
+    for name, a, b in zip(("alpha_theta", "alpha_phi", "beta_phi"), ours, paper):
+        diff = np.abs(np.asarray(a) - np.asarray(b))
+        print(
+            f"{name}: max |ours - Eq A1| = {diff.max():.4f} at 1/k_h = {u[diff.argmax()]:.2f}"
+            f" (ours {float(np.asarray(a)[diff.argmax()]):.4f}, "
+            f"Eq A1 {float(np.asarray(b)[diff.argmax()]):.4f})"
+        )
+    # Our own values (anchored least squares), with tolerances from the RK4 error (<1e-8):
+    assert np.max(np.abs(np.asarray(ours[2]) - 0.5 * u)) < 1e-8  # beta_phi = 1/(2 k_h)
+    assert np.max(np.abs(np.asarray(ours[0]) - np.asarray(paper[0]))) < 0.065
+    assert np.max(np.abs(np.asarray(ours[1]) - np.asarray(paper[1]))) < 0.075
+
+
+def test_motor_torque_invariance_through_wrapper():
+    """M_M in {500, 1000, 2000, 4000, 6000} pN nm at equal k_H give equal angles (1e-12)."""
+    L = 100e-9
+    for k_h in (0.4, 1.0):
+        res = []
+        for mm in (500, 1000, 2000, 4000, 6000):
+            M_M = mm * 1e-21
+            EI = k_h * M_M * L
+            d = hook.deflection(Hook(length=L, EI=EI, GJ=EI), M_M, 0.3 * M_M)
+            res.append((float(d.theta), float(d.phi)))
+        res = np.array(res)
+        print(f"k_H = {k_h}: theta, phi over motor torques:", res.tolist())
+        assert np.max(np.abs(res - res[0])) < 1e-12
+        th, ph = hook.end_angles(k_h, 0.3)
+        assert abs(res[0, 0] - float(th)) < 1e-12 and abs(res[0, 1] - float(ph)) < 1e-12
+
+
+def test_wrapper_vector_torque_is_rotation_about_x():
+    """A perpendicular torque at angle chi gives phi shifted by chi - 90 deg (F = 0): 1e-10."""
+    hk = Hook()
+    M_M = 2000e-21
+    d_z = hook.deflection(hk, M_M, 0.4 * M_M)
+    chi = 0.7
+    d_v = hook.deflection(hk, M_M, 0.4 * M_M * jnp.array([np.cos(chi), np.sin(chi)]))
+    assert abs(float(d_v.theta - d_z.theta)) < 1e-10
+    assert abs(float(d_v.phi - d_z.phi) - (chi - np.pi / 2)) < 1e-10
+
+
+def test_fig7_force_effect():
+    """Fig 7: F_0 = (1, 0, 0.8) pN, M_M = 2000 pN nm, M_app/M_M = 0.5, k_H in [0.2, 2].
+
+    Paper: force effect < 4%, end displacement up to ~0.5 L_H. Ours, on the grid
+    k_H = linspace(0.2, 2, 37) + {1/3} (below k_H ~ 0.16 phi_M > 180 deg wraps), asserted
+    to +-0.02 percentage points / +-0.003 L_H:
+    - shift of the end tangent against the moment's deflection, |d3_MF - d3_M| / |d3_M - x|:
+      3.999% max for k_H >= 0.4 (tends to 4% = F_z L_H / (2 M_app) at large k_H), 4.07% at
+      k_H = 1/3, 6.92% max overall (k_H = 0.2): the paper's "< 4%" holds in this measure
+      for k_H >= 0.4;
+    - |d theta| / theta_M: 1.20% max for k_H >= 1/3, 5.53% max overall (k_H = 0.2, where
+      theta_M is small);
+    - |d phi| / phi_M grows to 16.0% at k_H = 2: phi_M ~ 1/(2 k_H) is small there while the
+      force's moment turns the bending plane by ~F_z L_H / (2 M_app) rad;
+    - end displacement |x(L_H) - L_H x| / L_H: max 0.565 (k_H = 0.25).
+    """
+    k = np.concatenate([np.linspace(0.2, 2.0, 37), [1 / 3]])
+    r = {key: np.asarray(v) for key, v in hook.force_effect(k)._asdict().items()}
+    third, big = k >= 1 / 3 - 1e-12, k >= 0.4 - 1e-12
+    stats = dict(
+        direction_k_ge_04=np.abs(r["pct_direction"][big]).max(),
+        direction_k_ge_third=np.abs(r["pct_direction"][third]).max(),
+        direction_all=np.abs(r["pct_direction"]).max(),
+        theta_k_ge_third=np.abs(r["pct_theta"][third]).max(),
+        theta_all=np.abs(r["pct_theta"]).max(),
+        phi_all=np.abs(r["pct_phi"]).max(),
+        displacement_over_L_H=r["disp_MF"].max(),
+    )
+    for key, v in stats.items():
+        print(f"Fig 7 {key}: ours {v:.3f} (paper: force effect < 4%, displacement ~0.5 L_H)")
+    assert stats["direction_k_ge_04"] == pytest.approx(3.999, abs=0.02)
+    assert stats["direction_k_ge_third"] == pytest.approx(4.07, abs=0.02)
+    assert stats["direction_all"] == pytest.approx(6.92, abs=0.02)
+    assert stats["theta_k_ge_third"] == pytest.approx(1.20, abs=0.02)
+    assert stats["theta_all"] == pytest.approx(5.53, abs=0.02)
+    assert stats["phi_all"] == pytest.approx(16.01, abs=0.02)
+    assert stats["displacement_over_L_H"] == pytest.approx(0.565, abs=0.003)
+    # Sign of F_0: F = F_0 is the force the hook applies on the cell body, so F_x > 0 is
+    # tension of the hook. The compressive variant F_0 = (-1, 0, 0.8) pN (a pushing
+    # flagellum) is printed and asserted too: end-tangent shift 5.75% (k_H >= 0.4), 16.0%
+    # overall; |d theta|/theta 4.14% for k_H >= 1/3; displacement 0.551 L_H.
+    compressive = hook.force_effect(k, force=(-1e-12, 0, 0.8e-12))
+    rc = {key: np.asarray(v) for key, v in compressive._asdict().items()}
+    comp = dict(
+        direction_k_ge_04=np.abs(rc["pct_direction"][big]).max(),
+        direction_all=np.abs(rc["pct_direction"]).max(),
+        theta_k_ge_third=np.abs(rc["pct_theta"][third]).max(),
+        displacement_over_L_H=rc["disp_MF"].max(),
+    )
+    for key, v in comp.items():
+        print(f"Fig 7, compressive F_0 = (-1, 0, 0.8) pN, {key}: ours {v:.3f}")
+    assert comp["direction_k_ge_04"] == pytest.approx(5.75, abs=0.02)
+    assert comp["direction_all"] == pytest.approx(16.04, abs=0.05)
+    assert comp["theta_k_ge_third"] == pytest.approx(4.14, abs=0.02)
+    assert comp["displacement_over_L_H"] == pytest.approx(0.551, abs=0.003)
+
+
+# ---------------------------------------------------------------------------------------------
+# Autodiff and transformation consistency
+# ---------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("force, gamma", [((0.0, 0.0, 0.0), 1.0), ((0.4, -0.1, 0.3), 0.7)])
+@pytest.mark.validation
+def test_end_angles_gradients_vs_central_differences(force, gamma):
+    """d(theta, phi)/d(k_h, m) by reverse and forward mode vs central differences: rel 1e-6."""
+    k0, m0 = 0.45, 0.3
+
+    def f(k, m):
+        return jnp.stack(hook.end_angles(k, m, force=force, gamma=gamma))
+
+    jk, jm = jax.jacrev(f, argnums=(0, 1))(k0, m0)
+    fk, fm = jax.jacfwd(f, argnums=(0, 1))(k0, m0)
+    fd_k = central_difference(lambda k: np.asarray(f(k, m0)), k0)
+    fd_m = central_difference(lambda m: np.asarray(f(k0, m)), m0)
+    np.testing.assert_allclose(np.asarray(jk), fd_k, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(np.asarray(jm), fd_m, rtol=1e-6, atol=1e-8)
+    np.testing.assert_allclose(np.asarray(fk), np.asarray(jk), rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(np.asarray(fm), np.asarray(jm), rtol=1e-10, atol=1e-12)
+
+
+def test_jit_equals_disable_jit():
+    """Jitted and un-jitted (jax.disable_jit) end angles agree to 1e-12 (n_steps = 8)."""
+    a = hook.end_angles(0.5, 0.3, force=(0.2, 0.0, 0.1), gamma=0.8, n_steps=8)
+    with jax.disable_jit():
+        b = hook.end_angles(0.5, 0.3, force=(0.2, 0.0, 0.1), gamma=0.8, n_steps=8)
+    np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-12, atol=1e-14)
+
+
+def test_vmap_equals_loop_and_broadcast():
+    """jax.vmap over (k_h, m) and array broadcasting equal a Python loop to 1e-13."""
+    ks = jnp.array([0.3, 0.6, 1.1])
+    ms = jnp.array([0.0, 0.2, 0.5])
+    v = jax.vmap(lambda k, m: hook.end_angles(k, m))(ks, ms)
+    b = hook.end_angles(ks, ms)
+    loop = np.array([[float(x) for x in hook.end_angles(k, m)] for k, m in zip(ks, ms)]).T
+    np.testing.assert_allclose(np.asarray(v), loop, rtol=1e-13, atol=1e-14)
+    np.testing.assert_allclose(np.asarray(b), loop, rtol=1e-13, atol=1e-14)
+
+
+def test_no_retrace_on_new_values():
+    """New parameter values reuse the compiled end_angles (parameters are traced leaves)."""
+    from jaxflick.hook import _rod
+
+    hook.end_angles(0.5, 0.1)
+    n0 = _rod._end_angles_jit._cache_size()
+    hook.end_angles(0.7, 0.2, gamma=1.3, force=(0.1, 0.0, 0.0))
+    assert _rod._end_angles_jit._cache_size() == n0
+
+
+@pytest.mark.slow
+def test_exact_grid_high_resolution():
+    """n_steps = 8192: ODE vs exact to 1e-12 on a 20 x 11 grid, k_h in [0.1, 2], m in [0, 0.5]."""
+    K, M = np.meshgrid(np.linspace(0.1, 2.0, 20), np.linspace(0.0, 0.5, 11), indexing="ij")
+    d = hook.solve(K, M, n_steps=8192, n_save=2).d3[..., -1, :]
+    e = hook.exact_end_direction(K, jnp.stack([0 * M, M], -1))
+    err = float(jnp.max(jnp.abs(d - e)))
+    print("max error at n_steps = 8192:", err)
+    assert err < 1e-12
+
+
+@pytest.mark.validation
+def test_rk4_order_of_the_phi_limit():
+    """The forward sensitivity (phi at m = 0) also converges at order 4 +- 0.15."""
+    k = 0.2
+    ns = [16, 32, 64, 128]
+    errs = [abs(float(hook.end_angles(k, 0.0, n_steps=n)[1]) - 1 / (2 * k)) for n in ns]
+    # phi(0) = 1/(2k) is exact here only up to the sensitivity's own RK4 error
+    order = convergence_order([1 / n for n in ns], errs)
+    print("phi(0) errors", errs, "order", order)
+    assert abs(order - 4.0) < 0.15
+
+
+@pytest.mark.slow
+def test_tsit5_gradient_vs_central_differences():
+    """Reverse-mode gradient through adaptive Tsit5 vs central differences: rel 1e-5."""
+    kw = dict(force=(0.3, 0.0, 0.2), gamma=0.8, solver="tsit5", rtol=1e-12, atol=1e-14)
+    g = jax.grad(lambda k: hook.end_angles(k, 0.3, **kw)[0])(0.6)
+    fd = central_difference(lambda k: float(hook.end_angles(k, 0.3, **kw)[0]), 0.6)
+    assert abs(float(g) - fd) < 1e-5 * abs(fd)

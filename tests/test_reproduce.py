@@ -1,5 +1,8 @@
 """The reproduce driver: resumable, results kept when a write fails, clear errors, timings
-apart from results (fake stages, so these run in seconds)."""
+apart from results (fake stages, so these run in seconds).
+
+Also: the hook and runs stages in quick mode (figures written, summary serialisable, synthetic
+results kept apart from comparisons with the paper, ranges flagged)."""
 
 import errno
 import json
@@ -7,12 +10,15 @@ import sys
 import types
 
 import matplotlib
+import pytest
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-import pytest  # noqa: E402
 
 from jaxflick import _io, cli, reproduce  # noqa: E402
+from jaxflick.reproduce import hook as hook_stage  # noqa: E402
+from jaxflick.reproduce import runs as runs_stage  # noqa: E402
+from jaxflick.reproduce._report import write_report  # noqa: E402
 
 
 def _stage(name, value, calls):
@@ -131,3 +137,65 @@ def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monke
     captured = capsys.readouterr()
     assert (captured.out + captured.err).count("re-used") == len(reproduce.STAGES)
     assert (out / "summary.json").read_text() == runs[1]
+
+
+@pytest.mark.validation
+def test_hook_stage_quick(tmp_path):
+    """Writes fig2/6/7 PNGs; every paper comparison entry has ours/paper/note."""
+    summary = hook_stage.run(tmp_path, quick=True)
+    for name in ("fig2.png", "fig6.png", "fig7.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    json.dumps(summary)
+    cmp = [v for v in summary.values() if isinstance(v, dict)]
+    assert len(cmp) >= 10 and all({"ours", "paper", "note"} <= set(v) for v in cmp)
+    # Our own values (quick grids): beta_phi reproduces 0.5/k_H; linear fits within 5%.
+    assert summary["beta_phi_max_abs_diff_vs_EqA1"]["ours"] < 1e-8
+    assert summary["linear_fit_max_error_theta_pct"]["ours"] < 5.0
+    assert summary["linear_fit_max_error_phi_pct"]["ours"] < 5.0
+    assert abs(summary["force_effect_direction_pct_k_ge_0.4"]["ours"] - 4.0) < 0.02
+    print(json.dumps({k: v for k, v in summary.items() if isinstance(v, dict)}, indent=1))
+
+
+@pytest.mark.validation
+def test_quick_stage_writes_figures_and_keeps_synthetic_results_apart(tmp_path):
+    summary = runs_stage.run(tmp_path, quick=True)
+    for name in ("fig1.png", "fig5.png", "fig_fit_recovery.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+    json.dumps(summary)  # JSON-serialisable
+    cell = summary["table_one_cell"]
+    assert cell["dynamic_speed_um_s"] < cell["euler_speed_um_s"]
+    assert cell["dynamic_over_euler_torque"]["ours"] < 1
+    demo = summary["demonstration"]
+    assert demo["synthetic"] is True and demo["truth"]["criterion"] == "dynamic"
+    for name in ("EI_u_vs_truth", "EI_w_vs_truth"):
+        assert "paper" not in demo[name] and "truth" in demo[name]
+    for crit in ("dynamic", "euler"):
+        r = demo["recovery"][crit]
+        assert 0 <= r["coverage_95"]["ours"] <= 1 and r["coverage_95"]["nominal"] == 0.95
+    text = write_report({"stages": {"runs": summary}}, tmp_path / "report.md")
+    main, _, demo_text = text.partition("## Pipeline demonstration")
+    assert "dynamic_over_euler_torque" in main and "EI_u_vs_truth" not in main
+    assert "EI_u_vs_truth" in demo_text and "coverage_95" in demo_text
+    print(json.dumps({k: v for k, v in summary.items() if k != "demonstration"}, indent=1))
+    print(demo["criteria"], {k: demo[k]["ours"] for k in ("EI_u_vs_truth", "EI_w_vs_truth")})
+
+
+def test_report_flags_ranges_and_separates_synthetic_rows(tmp_path):
+    summary = {
+        "stages": {
+            "s": {
+                "inside": {"ours": 1.2, "paper": [0.4, 1.7]},
+                "above": {"ours": 1.718, "paper": [0.4, 1.7]},
+                "ineq": {"ours": 0.3, "paper": "< 1"},
+                "fit": {"ours": "< 3e-26", "truth": 3e-26},
+                "cov": {"ours": 0.7, "nominal": 0.68},
+            }
+        }
+    }
+    text = write_report(summary, tmp_path / "r.md")
+    main, _, demo = text.partition("## Pipeline demonstration")
+    assert "| s | inside | 1.2 | [0.4, 1.7] | inside |" in main
+    assert "**OUTSIDE** (+1.1% above the range)" in main
+    assert "| s | ineq | 0.3 | < 1 | satisfied |" in main
+    assert "fit" not in main.split("| --- |")[-1] and "| s | fit | < 3e-26 | truth 3e-26 |" in demo
+    assert "+2.0 points" in demo

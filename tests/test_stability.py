@@ -3,9 +3,14 @@
 Fast tests use the stand-in matrices of tests/_standins.py (Oberbeck spheroid at the pole,
 RFT helix) and the tangent linear hook (exact m -> 0 derivative of the hook map), so they do
 not depend on the Stokeslet resolution; numbers are compared with the paper in the printout.
-"""
+
+Also: the CLI sub-command and the reproduce stage, and the headline k_H* of the Table I swimmer
+against references computed here (default vs a finer mesh within 1.5%; quick mode's coarse mesh
+vs the default within 3%), never against the paper's number."""
 
 from __future__ import annotations
+
+import json
 
 import jax
 import jax.numpy as jnp
@@ -14,8 +19,10 @@ import pytest
 from _standins import helix_rft_resistance, spheroid_pole_resistance
 from helpers import central_difference, convergence_order, fd_jvp
 
+import jaxflick as jf
+from jaxflick import cli, swim
 from jaxflick import stability as st
-from jaxflick import swim
+from jaxflick.reproduce.stability import QUICK_RESOLUTION
 from jaxflick.stability._critical import _critical_loop, _kstar_diff, _scan_grid
 from jaxflick.stability._map import _revolution
 
@@ -229,3 +236,66 @@ def test_kh_star_vs_flagellum_discretization_and_regularization():
     assert abs(k_npr[-1] - k_npr[-2]) < 0.02 * k_npr[-1]
     k_eps = [rows[2][2], rows[0][2], rows[3][2]]
     assert (np.diff(k_eps) > 0).all() or (np.diff(k_eps) < 0).all()
+
+
+def test_cli_help_lists_stability(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["stability", "--help"])
+    out = capsys.readouterr().out
+    assert "k_H*" in out and "--resistance" in out and "--hook" in out
+
+
+def test_cli_rejects_bad_body(capsys):
+    rc = cli.main(["stability", "--body-length", "1.0", "--body-width", "2.0"])
+    assert rc == 2
+    assert "--body-width" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_cli_stability_closed_form(capsys):
+    rc = cli.main(["stability", "--resistance", "closed-form", "--hook", "tangent"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    print(out)
+    k = float(next(ln for ln in out.splitlines() if ln.startswith("k_H* =")).split()[2])
+    assert 0.25 < k < 2.0
+    assert "body_length" in out and "filament_radius" in out
+
+
+@pytest.mark.slow
+def test_stage_quick(tmp_path):
+    from jaxflick.reproduce import stability
+
+    res = stability.run(tmp_path, True)
+    assert (tmp_path / "fig3.png").exists()
+    json.dumps(res)
+    ks = res["kh_star"]
+    print(f"\nquick stage: k_H* = {ks['ours']:.4f} vs paper {ks['paper']} ({ks['note']})")
+    assert 0.25 < ks["ours"] < 2.0
+    assert res["neimark_sacker_complex_pair"] is True
+    assert res["theta_star_deg"]["ours"] < 0.01
+    assert np.isfinite(res["max_precession_deflection_deg"]["ours"])
+
+
+def _kh_star(**resolution) -> float:
+    sw = swim.Swimmer.from_params(jf.CellBody(), jf.Flagellum(), jf.Fluid(), **resolution)
+    return float(st.critical_kh(sw).k_h)
+
+
+@pytest.fixture(scope="module")
+def k_default():
+    return _kh_star()
+
+
+@pytest.mark.validation
+def test_kh_star_converged_in_the_mesh(k_default):
+    k_fine = _kh_star(body_kwargs={"n": 1600}, flagellum_kwargs={"n_per_ring": 9})
+    print(f"k_H*: default {k_default:.5f}, finer mesh {k_fine:.5f}")
+    assert abs(k_default - k_fine) < 0.015 * k_fine
+
+
+@pytest.mark.validation
+def test_quick_mode_kh_star_is_the_default_model_coarser(k_default):
+    k_quick = _kh_star(**QUICK_RESOLUTION)
+    print(f"k_H*: default {k_default:.5f}, quick {k_quick:.5f}")
+    assert abs(k_quick - k_default) < 0.03 * k_default

@@ -158,6 +158,7 @@ def _run_on_devices(n, out):
     return np.array([[float(r["theta_rad"]), float(r["phi_rad"])] for r in rows])
 
 
+@pytest.mark.validation
 def test_results_identical_on_1_2_4_devices(tmp_path):
     """15 points in chunks of 5 (padded to 8 on 4 devices): per-point results must not
     depend on how the points are split over devices."""
@@ -254,7 +255,7 @@ def test_cli_sweep(tmp_path, capsys):
     assert "6 points, 2 chunks computed, 0 read back, 0 failed" in text
     rows = _read_csv(out / "results.csv")
     assert set(rows[0]) >= {"k_h", "m", "theta_deg", "phi_deg", "motor_torque_pN_nm"}
-    assert float(rows[0]["motor_torque_pN_nm"]) == -2000.0
+    assert float(rows[0]["motor_torque_pN_nm"]) == 2000.0
     assert (out / "sweep.png").stat().st_size > 0
     assert cli.main(argv) == 0 and "0 chunks computed, 2 read back" in capsys.readouterr().out
     bad = ["sweep", "kh_star", "--grid", "body_width=-1", "--out", str(tmp_path / "b")]

@@ -161,7 +161,7 @@ def test_eq7_balances_and_equivariance(sw):
     load = np.concatenate([v.hook_force, v.hook_torque])
     np.testing.assert_allclose(lhs_b, load, rtol=1e-9, atol=1e-9 * np.abs(load).max())
     np.testing.assert_allclose(lhs_f, -load, rtol=1e-9, atol=1e-9 * np.abs(load).max())
-    np.testing.assert_allclose(v.hook_torque[0], sw.motor_torque, rtol=1e-14)
+    np.testing.assert_allclose(v.hook_torque[0], sw.hook_torque_x, rtol=1e-14)
     # equivariance: rotate flagellum by alpha about x -> all vectors rotate by alpha
     a = 0.9
     qa = jnp.array([np.cos(a / 2), np.sin(a / 2), 0, 0])
@@ -203,7 +203,7 @@ def test_swimmer_validation(mats):
         swim.Swimmer(Rc, Rf, tip, motor=jf.Motor(torque=-2e-18))
     # params.Motor's sign convention: torque > 0 is a forward run, M_M = -torque along x
     sw = swim.Swimmer(Rc, Rf, tip, motor=jf.Motor(torque=3e-18))
-    assert float(sw.motor_torque) == -3e-18
+    assert float(sw.hook_torque_x) == -3e-18
     with pytest.raises(ValueError, match="body_resistance"):
         swim.Swimmer(Rc[:5], Rf, tip)
     with pytest.raises(ValueError, match="flagellum_resistance"):

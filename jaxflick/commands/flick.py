@@ -77,7 +77,7 @@ def _main(args: argparse.Namespace) -> int:
 
     from .._io import finite_or_none
     from ..flick import run_flick
-    from ..params import CellBody
+    from ..params import CellBody, Motor
 
     if args.frames < 3:
         raise ValueError(f"--frames = {args.frames} invalid; must be >= 3")
@@ -89,13 +89,16 @@ def _main(args: argparse.Namespace) -> int:
             length=body.length if args.body_length is None else args.body_length * 1e-6,
             width=body.width if args.body_width is None else args.body_width * 1e-6,
         )
+    torque = args.motor_torque * 1e-21
+    if args.constant_torque:
+        motor = Motor(torque)
+    else:
+        motor = Motor(torque, knee_hz=args.motor_knee_hz, zero_hz=args.motor_zero_hz)
     r = run_flick(
         args.k_h,
         duration=args.duration * 1e-3,
         n_save=args.frames,
-        motor_torque=args.motor_torque * 1e-21,
-        motor_knee_hz=None if args.constant_torque else args.motor_knee_hz,
-        motor_zero_hz=None if args.constant_torque else args.motor_zero_hz,
+        motor=motor,
         tilt=args.tilt,
         wound_k_h=args.wound_k_h,
         t_wind=args.t_wind * 1e-3,
@@ -105,24 +108,24 @@ def _main(args: argparse.Namespace) -> int:
         progress=True,
         cache=not args.no_cache,
     )
-    fa, ro = r["flagellum_angle"], r["reorientation"]
-    t_end = float(r["ts"][-1])
-    if np.isfinite(r["flick_time"]):
+    fa, ro = r.flagellum_angle, r.reorientation
+    t_end = float(r.ts[-1])
+    if np.isfinite(r.flick_time):
         flick = (
-            f"flick (>= 60 deg) at {1e3 * r['flick_time']:.2f} ms, reorientation then "
-            f"{r['flick_reorientation']:.1f} deg"
+            f"flick (>= 60 deg) at {1e3 * r.flick_time:.2f} ms, reorientation then "
+            f"{r.flick_reorientation:.1f} deg"
         )
     else:
         flick = "no flick (>= 60 deg)"
     print(
         f"k_H = {args.k_h}: max flagellum deflection {np.max(fa):.1f} deg "
-        f"(hook {np.max(r['hook_angle']):.1f} deg), cell reorientation {ro[-1]:.1f} deg after "
-        f"{1e3 * t_end:.2f} ms; {flick}; motor up to {np.max(np.abs(r['motor_rate'])):.0f} Hz"
-        f"; {r['num_steps']} steps, {r['wall_time']:.0f} s"
+        f"(hook {np.max(r.hook_angle):.1f} deg), cell reorientation {ro[-1]:.1f} deg after "
+        f"{1e3 * t_end:.2f} ms; {flick}; motor up to {np.max(np.abs(r.motor_rate)):.0f} Hz"
+        f"; {r.num_steps} steps, {r.wall_time:.0f} s"
     )
-    if np.isfinite(r["stop_time"]):
+    if np.isfinite(r.stop_time):
         print(
-            f"the run ended at {1e3 * r['stop_time']:.2f} ms of {args.duration:.2f}: the rod "
+            f"the run ended at {1e3 * r.stop_time:.2f} ms of {args.duration:.2f}: the rod "
             "left the model's validity there (a kink or a contact the penalty did not hold)"
         )
     if args.json is not None:
@@ -130,14 +133,14 @@ def _main(args: argparse.Namespace) -> int:
             json.dumps(
                 {
                     "k_h": args.k_h,
-                    "t_s": r["ts"].tolist(),
+                    "t_s": r.ts.tolist(),
                     "flagellum_deflection_deg": fa.tolist(),
-                    "hook_deflection_deg": r["hook_angle"].tolist(),
+                    "hook_deflection_deg": r.hook_angle.tolist(),
                     "reorientation_deg": ro.tolist(),
-                    "motor_rate_hz": r["motor_rate"].tolist(),
-                    "flick_time_s": finite_or_none(r["flick_time"]),
-                    "stop_time_s": finite_or_none(r["stop_time"]),
-                    "body_centre_m": r["centre"].tolist(),
+                    "motor_rate_hz": r.motor_rate.tolist(),
+                    "flick_time_s": finite_or_none(r.flick_time),
+                    "stop_time_s": finite_or_none(r.stop_time),
+                    "body_centre_m": r.centre.tolist(),
                 },
                 indent=1,
             )

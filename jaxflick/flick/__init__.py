@@ -6,10 +6,12 @@ of `jaxflick.rod`), all hydrodynamically coupled; the motor torque acts between 
 the hook base; the whole swimmer is force- and torque-free.
 
 Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
-`ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
-`instantaneous`, `rigid_swimmer`, `rigid_trajectory`; diagnostics `deflection`,
+`ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate` (`FlickSolution`,
+result codes `SIMULATE_RESULTS`), `instantaneous` (`Instant`), `rigid_swimmer`
+(`RigidSwimming`), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`,
 `trajectory`, `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`,
-`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end).
+`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end,
+`FlickRun`). The motor is a `jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
 """
 
 from ._analysis import balance_residual as balance_residual
@@ -22,14 +24,13 @@ from ._analysis import motor_rate as motor_rate
 from ._analysis import onset as onset
 from ._analysis import reorientation as reorientation
 from ._analysis import trajectory as trajectory
+from ._dynamics import SIMULATE_RESULTS as SIMULATE_RESULTS
 from ._dynamics import FlickSolution as FlickSolution
-from ._dynamics import RigidMotion as RigidMotion
+from ._dynamics import Instant as Instant
 from ._dynamics import body_forces as body_forces
 from ._dynamics import initial_state as initial_state
 from ._dynamics import instantaneous as instantaneous
 from ._dynamics import lab_rod as lab_rod
-from ._dynamics import rigid_swimmer as rigid_swimmer
-from ._dynamics import rigid_trajectory as rigid_trajectory
 from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
 from ._model import FlickSwimmer as FlickSwimmer
@@ -37,7 +38,12 @@ from ._model import flick_swimmer as flick_swimmer
 from ._model import full_mobility as full_mobility
 from ._model import hydro_matrices as hydro_matrices
 from ._model import swimmer_rod as swimmer_rod
+from ._rigid import RigidMotion as RigidMotion
+from ._rigid import RigidSwimming as RigidSwimming
+from ._rigid import rigid_swimmer as rigid_swimmer
+from ._rigid import rigid_trajectory as rigid_trajectory
 from ._run import RESOLUTIONS as RESOLUTIONS
+from ._run import FlickRun as FlickRun
 from ._run import run_flick as run_flick
 from ._stiffness import AbstractHookStiffness as AbstractHookStiffness
 from ._stiffness import ConstantStiffness as ConstantStiffness
@@ -45,7 +51,11 @@ from ._stiffness import WindingStiffness as WindingStiffness
 
 __all__ = [
     "RESOLUTIONS",
+    "SIMULATE_RESULTS",
+    "FlickRun",
     "FlickSolution",
+    "Instant",
+    "RigidSwimming",
     "FlickSwimmer",
     "AbstractHookStiffness",
     "ConstantStiffness",

@@ -114,7 +114,7 @@ def rod_contact(model: FlickSwimmer, x, q):
 
 @eqx.filter_jit
 def _motor_rates(model, ts, ys):
-    return jax.lax.map(lambda tv: instantaneous(model, tv[0], tv[1])["psi_dot"], (ts, ys))
+    return jax.lax.map(lambda tv: instantaneous(model, tv[0], tv[1]).psi_dot, (ts, ys))
 
 
 def motor_rate(model: FlickSwimmer, sol: FlickSolution):
@@ -146,14 +146,14 @@ def balance_residual(model: FlickSwimmer, t, v):
 @eqx.filter_jit
 def _balance(model, t, v):
     st = instantaneous(model, t, v)
-    f = body_forces(model, st["x"], st["xi"], st["loads"])
+    f = body_forces(model, st.x, st.xi, st.loads)
     pts = model.body_points
-    lo = st["loads"]
+    lo = st.loads
     force = jnp.sum(f, 0) + jnp.sum(lo[:, :3], 0)
     torque = (
         jnp.sum(jnp.cross(pts, f), 0)
         + jnp.sum(lo[:, 3:], 0)
-        + jnp.sum(jnp.cross(st["x"], lo[:, :3]), 0)
+        + jnp.sum(jnp.cross(st.x, lo[:, :3]), 0)
     )
     fscale = jnp.linalg.norm(jnp.sum(jnp.abs(f), 0))
     return jnp.stack(

@@ -33,25 +33,25 @@ import numpy as np
 from .._validate import check_range
 from ..geometry import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
 from ..rod import ros2_solve
-from ..stokes import rigid_modes, rigid_node_modes
+from ..stokes import rigid_modes
 from ._model import (
     FlickSwimmer,
+    HydroMatrices,
     contact_energy,
     contact_forces,
-    full_mobility,
     hydro_matrices,
     rod_body_mobility,
 )
 
 __all__ = [
+    "SIMULATE_RESULTS",
     "FlickSolution",
+    "Instant",
     "initial_state",
     "unpack",
     "body_frame_rod",
     "instantaneous",
-    "rigid_swimmer",
-    "rigid_trajectory",
-    "RigidMotion",
+    "lab_rod",
     "simulate",
 ]
 
@@ -151,8 +151,9 @@ def _solve_joint(model, mats, g, m):
         [-pg @ le, -mats.m_eff[:6] @ le, jnp.atleast_1d(model.motor_torque + m[0, 0])]
     )
     z = jnp.linalg.solve(a, b)
-    if model.motor_knee is not None:
-        t0, knee, zero = model.motor_torque, model.motor_knee, model.motor_zero_speed
+    if model.motor.knee_hz is not None:
+        t0 = model.motor_torque
+        knee, zero = 2 * jnp.pi * model.motor.knee_hz, 2 * jnp.pi * model.motor.zero_hz
         slope = jnp.abs(t0) / (zero - knee)  # -dT/dpsi_dot, in the driven sense
         z_lin = jnp.linalg.solve(
             a.at[12, 12].set(slope), b.at[12].set(t0 * zero / (zero - knee) + m[0, 0])
@@ -163,37 +164,55 @@ def _solve_joint(model, mats, g, m):
     return xi, psidot, loads
 
 
-def instantaneous(model: FlickSwimmer, t, v, mats=None, elastic=None, contact=None):
-    """Everything at one instant, body axes: dict with `xi` (U (3) m/s, W (3) rad/s of the
-    body), `psi_dot` (rad/s), `loads` (N+1, 6) rod loads on the fluid (node 0 includes the
-    joint), `elastic` (N+1, 6), `velocities` (N+1, 6), `body_forces` (n_b, 3), `x`, `q`.
+class Instant(NamedTuple):
+    """The coupled swimmer at one instant (`instantaneous`), body axes, SI units.
+
+    **Attributes:**
+    - `xi`: (6,) body velocity U (m/s) and angular velocity W (rad/s) about the hook base.
+    - `psi_dot`: motor rate (rad/s, hook base relative to the body).
+    - `loads`: (N+1, 6) rod loads on the fluid (force N, torque N m); node 0 includes the
+      joint load.
+    - `elastic`: (N+1, 6) elastic (plus contact) loads of the rod.
+    - `velocities`: (N+1, 6) node velocities and angular velocities.
+    - `x`: (N+1, 3) node positions (m); `q`: (N+1, 4) node frames.
+    - `mats`: the `HydroMatrices` at this shape.
+    """
+
+    xi: jnp.ndarray
+    psi_dot: jnp.ndarray
+    loads: jnp.ndarray
+    elastic: jnp.ndarray
+    velocities: jnp.ndarray
+    x: jnp.ndarray
+    q: jnp.ndarray
+    mats: HydroMatrices
+
+
+def instantaneous(model: FlickSwimmer, t, v, mats=None, elastic=None, contact=None) -> Instant:
+    """The swimmer's velocities and loads at time t and flat state v (module doc).
+
+    **Arguments:** `model`, `t` (s), `v` (flat state, `unpack`), optional `mats`
+    (`HydroMatrices` at v's shape), `elastic` ((N+1, 6) elastic loads to use instead of the
+    rod's, e.g. linearized for a Jacobian), `contact` ((N+1, 3) contact forces to use).
+    **Returns:** `Instant`.
 
     These are the right-hand side's velocities at the state v. At a state saved by
     `simulate` they are not the trajectory's: the W-method ends each step O(h^2) off the
     quasi-static shape of the stiff elastic modes, and the velocity there is stiffness x
-    offset, which does not vanish for a stiff rod (e.g. the body speed several % low with
-    0.1 ms steps, tests/test_flick.py). Mean speeds and rates come from the trajectory (net
-    displacement, motor angle turned)."""
+    offset, which does not vanish for a stiff rod (the body speed several % low with 0.1 ms
+    steps). Mean speeds and rates come from the trajectory (net displacement, motor angle
+    turned)."""
     _, _, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     mats = hydro_matrices(model, x) if mats is None else mats
     if elastic is None:
         g, m = model.rod_at(t).loads(x, q)
-    else:  # given elastic loads (N+1, 6), e.g. linearized for a Jacobian
+    else:
         g, m = elastic[:, :3], elastic[:, 3:]
     g = g + (contact_forces(model, x) if contact is None else contact)
     xi, psidot, loads = _solve_joint(model, mats, g, m)
     vel = (mats.g @ xi + mats.m_eff @ loads).reshape(-1, 6)
-    return dict(
-        xi=xi,
-        psi_dot=psidot,
-        loads=loads.reshape(-1, 6),
-        elastic=jnp.concatenate([g, m], 1),
-        velocities=vel,
-        x=x,
-        q=q,
-        mats=mats,
-    )
+    return Instant(xi, psidot, loads.reshape(-1, 6), jnp.concatenate([g, m], 1), vel, x, q, mats)
 
 
 def body_forces(model: FlickSwimmer, x, xi, loads):
@@ -206,7 +225,7 @@ def body_forces(model: FlickSwimmer, x, xi, loads):
 def _rhs(model, t, v, mats=None, elastic=None, contact=None):
     xo, qb, psi, y, p = unpack(model, v)
     st = instantaneous(model, t, v, mats, elastic, contact)
-    xi, psidot, vel, x = st["xi"], st["psi_dot"], st["velocities"], st["x"]
+    xi, psidot, vel, x = st.xi, st.psi_dot, st.velocities, st.x
     u, w = vel[:, :3], vel[:, 3:]
     uu, ww = xi[:3], xi[3:]
     qpsi_c = qconj(qaxisangle(EX, psi))
@@ -355,10 +374,26 @@ def _integrate(
     return ys, st
 
 
+#: reasons of `FlickSolution.result` (index = code; 0: the run reached its last save time
+#: or its `stop`)
+SIMULATE_RESULTS = (
+    "successful",
+    "max_steps reached between two save times (raise max_steps or loosen rtol/atol)",
+    "non-finite state (the step control failed)",
+)
+
+
 class FlickSolution(eqx.Module):
-    """Saved states: `ts` (T,) s, `ys` (T, n_state) flat states (see `unpack`), step counts
-    `num_steps`, `num_rejected`, `wall_time` (s, host) of the run, and `stop_time` (s, the
-    saved time at which `simulate`'s `stop` fired and the run ended; nan if it did not)."""
+    """Saved states of `simulate`.
+
+    **Attributes:**
+    - `ts`: (T,) s; `ys`: (T, n_state) flat states (`unpack`); both end at a stop or a
+      failure.
+    - `num_steps`, `num_rejected`: accepted and rejected steps.
+    - `wall_time`: seconds (host) of the run.
+    - `stop_time`: the saved time at which `simulate`'s `stop` fired (nan if it did not).
+    - `result`: code indexing `SIMULATE_RESULTS` (0: successful).
+    """
 
     ts: np.ndarray
     ys: np.ndarray
@@ -366,6 +401,7 @@ class FlickSolution(eqx.Module):
     num_rejected: int
     wall_time: float
     stop_time: float = float("nan")
+    result: int = 0
 
 
 def simulate(
@@ -384,6 +420,7 @@ def simulate(
     progress: bool = False,
     stepper: str = "reuse",
     jacobian: str = "coloured",
+    throw: bool = True,
 ) -> FlickSolution:
     """Integrate the swimmer over the save times `ts` (s, strictly increasing).
 
@@ -400,8 +437,11 @@ def simulate(
     accepted step), `jacobian` ("coloured": the banded elastic part by 22 directional
     derivatives, `elastic_jacobian`, the contact part through the rod nodes' positions and
     only while in contact; "dense": jacfwd over the whole state; equal to
-    round-off).
-    **Returns:** `FlickSolution` (`ts` and `ys` end at the stop).
+    round-off), `throw` (raise on a failure; False: return the states of the chunks before it,
+    with the failure's code in `result`).
+    **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).
+    **Raises:** `RuntimeError` with the reason (`SIMULATE_RESULTS`) when a chunk fails and
+    `throw` is True.
     """
     ts = np.asarray(ts, dtype=float)
     if ts.ndim != 1 or ts.size < 2 or np.any(np.diff(ts) <= 0):
@@ -414,6 +454,8 @@ def simulate(
         raise ValueError(f"stepper = {stepper!r} invalid; valid: {STEPPERS}")
     if jacobian not in ("coloured", "dense"):
         raise ValueError(f"jacobian = {jacobian!r} invalid; valid: 'coloured', 'dense'")
+    if not isinstance(throw, bool):
+        raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
     v = initial_state(model, tilt) if state0 is None else jnp.asarray(state0)
     out = [np.asarray(v)]
     steps = rej = 0
@@ -426,6 +468,7 @@ def simulate(
         bar = tqdm(total=ts.size - 1, desc="flick", unit="save", leave=False)
     i = 0
     stop_time = float("nan")
+    result = 0
     while i < ts.size - 1:
         seg = ts[i : min(i + int(chunk), ts.size - 1) + 1]
         ys, st = _integrate(
@@ -441,14 +484,15 @@ def simulate(
             stepper,
             jacobian,
         )
-        if bool(st["hit_max_steps"]):
-            raise RuntimeError(
-                f"flick.simulate: max_steps = {max_steps} reached between t = {seg[0]:.3e} s "
-                f"and {seg[-1]:.3e} s; raise max_steps or loosen rtol/atol"
-            )
         ys = np.asarray(ys)
-        if not np.all(np.isfinite(ys)):
-            raise FloatingPointError(f"flick.simulate: non-finite state after t = {seg[0]:.3e} s")
+        result = 1 if bool(st["hit_max_steps"]) else 0 if np.all(np.isfinite(ys)) else 2
+        if result:
+            if throw:
+                raise RuntimeError(
+                    f"flick.simulate: {SIMULATE_RESULTS[result]}, between t = {seg[0]:.3e} s "
+                    f"and {seg[-1]:.3e} s"
+                )
+            break
         steps += int(st["accepted"])
         rej += int(st["rejected"])
         fired = [j for j, (t, y) in enumerate(zip(seg[1:], ys)) if stop(t, y)] if stop else []
@@ -466,49 +510,7 @@ def simulate(
         bar.close()
     ys = np.stack(out)
     return FlickSolution(
-        ts[: ys.shape[0]], ys, steps, rej, time.perf_counter() - t_start, stop_time
-    )
-
-
-def rigid_swimmer(model: FlickSwimmer, x=None):
-    """The swimmer with a rigid hook + flagellum (shape x (N+1, 3), default the reference),
-    from the whole mobility (independent of `instantaneous`'s Schur-complement route), at
-    the constant torque `motor_torque` (no torque-speed law, no contact).
-
-    Unknowns: body (U, W) and the spin rate psi_dot of the rod about the body's x axis;
-    R7 [xi; psi_dot] = [0; T_motor] with R7 = [K, S]^T A^{-1} [K, S] (K rigid modes of all
-    points, S the spin mode of the rod). **Returns:** dict `xi` (6,), `psi_dot`, `speed`
-    (m/s, along -x = forward), `distance_per_turn` (m per motor turn).
-    """
-    x = model.rod.x_ref if x is None else x
-    nb = model.body_points.shape[0]
-    n = x.shape[0]
-    a = full_mobility(model, x)
-
-    kb = rigid_modes(model.body_points, jnp.zeros(3))
-    kr = rigid_node_modes(x, jnp.zeros(3))
-    spin = jnp.concatenate([jnp.cross(EX, x), jnp.broadcast_to(EX, x.shape)], 1).reshape(-1)
-    basis = jnp.concatenate(
-        [jnp.concatenate([kb, jnp.zeros((3 * nb, 1))], 1), jnp.concatenate([kr, spin[:, None]], 1)],
-        0,
-    )
-    # torques in units of N x eps (diagonal scaling): the mobility mixes m/(N s) with
-    # 1/(N m s) blocks ~1e16 apart; scaled, its condition number is ~1e3
-    e = jnp.min(model.node_eps)
-    sc = jnp.concatenate([jnp.ones(3 * nb), jnp.tile(jnp.stack([1.0, 1.0, 1.0, e, e, e]), n)])
-    r7 = basis.T @ (
-        sc[:, None] * jnp.linalg.solve(sc[:, None] * a * sc[None, :], sc[:, None] * basis)
-    )
-    r7 = 0.5 * (r7 + r7.T)
-    rhs = jnp.zeros(7).at[6].set(model.motor_torque)
-    z = jnp.linalg.solve(r7, rhs)
-    speed = -z[0]
-    return dict(
-        xi=z[:6],
-        psi_dot=z[6],
-        speed=speed,
-        distance_per_turn=speed * 2 * jnp.pi / z[6],
-        R7=r7,
+        ts[: ys.shape[0]], ys, steps, rej, time.perf_counter() - t_start, stop_time, result
     )
 
 
@@ -517,61 +519,3 @@ def lab_rod(model: FlickSwimmer, v):
     xo, qb, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     return xo + qrotate(qb[None], x), qmul(jnp.broadcast_to(qb, q.shape), q), xo, qb
-
-
-class RigidMotion(NamedTuple):
-    """The rigid swimmer's motion from `rigid_trajectory`: `ts` (K+1,) s, `position` (K+1, 3)
-    m (lab, of the hook base), `orientation` (K+1, 4) (body quaternion), `psi` (K+1,) rad
-    (motor angle)."""
-
-    ts: jnp.ndarray
-    position: jnp.ndarray
-    orientation: jnp.ndarray
-    psi: jnp.ndarray
-
-
-@eqx.filter_jit
-def _rigid_rk4(model, shape, z0, h, n_steps):
-    def rate(z):
-        qb, psi = qnormalize(z[3:7]), z[7]
-        x = jnp.concatenate([jnp.zeros((1, 3)), qrotate(qaxisangle(EX, psi)[None], shape)])
-        r = rigid_swimmer(model, x)
-        xi = r["xi"]
-        return jnp.concatenate(
-            [qrotate(qb, xi[:3]), qdot_from_omega(qb, qrotate(qb, xi[3:])), r["psi_dot"][None]]
-        )
-
-    def step(z, _):
-        k1 = rate(z)
-        k2 = rate(z + 0.5 * h * k1)
-        k3 = rate(z + 0.5 * h * k2)
-        k4 = rate(z + h * k3)
-        zn = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        zn = zn.at[3:7].set(qnormalize(zn[3:7]))
-        return zn, zn
-
-    _, zs = jax.lax.scan(step, z0, None, length=n_steps)
-    return jnp.concatenate([z0[None], zs])
-
-
-def rigid_trajectory(model: FlickSwimmer, v, duration, n_steps: int = 64) -> RigidMotion:
-    """The rigid swimmer carried forward from the flat state `v`: the rod frozen in the
-    motor frame in its shape at v (nodes 1..N, `unpack`'s Y), spun by the motor at the
-    constant torque `motor_torque` and swimming force- and torque-free (`rigid_swimmer` at
-    every instant, whole-mobility route), from v's body pose and motor angle.
-
-    The time-stepping counterpart of `rigid_swimmer`: over the same motor angles it is what
-    the coupled swimmer must do in the stiff limit (tests/test_flick.py). Classical RK4 with
-    `n_steps` equal steps (its error is O((duration / n_steps)^4), negligible at ~60 steps
-    per revolution). **Arguments:** `model`, `v` (flat state), `duration` (s, > 0),
-    `n_steps` (>= 1). **Returns:** `RigidMotion`.
-    """
-    check_range("duration", duration, unit="s")
-    if int(n_steps) < 1:
-        raise ValueError(f"n_steps = {n_steps} is invalid: need >= 1")
-    xo, qb, psi, y, _ = unpack(model, jnp.asarray(v))
-    z0 = jnp.concatenate([xo, qb, jnp.atleast_1d(psi)])
-    h = float(duration) / int(n_steps)
-    zs = _rigid_rk4(model, y, z0, jnp.asarray(h), int(n_steps))
-    ts = h * jnp.arange(int(n_steps) + 1)
-    return RigidMotion(ts, zs[:, :3], zs[:, 3:7], zs[:, 7])

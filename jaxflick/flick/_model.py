@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import mesh
 from .._validate import check_range
-from ..params import CellBody, Flagellum, Fluid, Hook
+from ..params import CellBody, Flagellum, Fluid, Hook, Motor
 from ..rod import CentrelineCoupling, Rod, quadrature_counts, rod_from_shape
 from ..stokes import assemble, rigid_modes, rigid_node_modes
 from ._stiffness import AbstractHookStiffness, ConstantStiffness
@@ -56,11 +56,10 @@ class FlickSwimmer(eqx.Module):
     Fields: `rod` (hook + flagellum, reference in body axes, node 0 at the origin), `n_hook`
     (static), `coupling` (the rod's `jaxflick.rod.CentrelineCoupling`: blob size per node,
     quadrature points per node), `body_points` (n_b, 3) and `body_eps` (n_b,) in body axes,
-    `body_inverse` (3 n_b, 3 n_b) = A_bb^{-1} (N s/m), `viscosity`, `motor_torque` (N m,
-    the torque the motor puts on the hook base about +x; > 0 spins the flagellum about +x
-    relative to the body: a forward run; below the knee of the torque-speed law),
-    `motor_knee`, `motor_zero_speed` (static, rad/s or None: the torque-speed law,
-    `motor_torque_at`), `hook_stiffness` (EI(t)), `hook_twist_ratio` (GJ / EI of the hook),
+    `body_inverse` (3 n_b, 3 n_b) = A_bb^{-1} (N s/m), `viscosity`, `motor`
+    (`jaxflick.params.Motor`: torque > 0 is a forward run, spinning the flagellum about +x
+    relative to the body; its torque-speed law in Hz, `motor_torque_at`), `hook_stiffness`
+    (EI(t)), `hook_twist_ratio` (GJ / EI of the hook),
     `body` (the CellBody), `gap`, `contact_stiffness` (N/m, the steric penalty of
     `contact_energy`; 0: none).
     """
@@ -72,9 +71,7 @@ class FlickSwimmer(eqx.Module):
     body_eps: jnp.ndarray
     body_inverse: jnp.ndarray
     viscosity: jnp.ndarray
-    motor_torque: jnp.ndarray
-    motor_knee: float | None = eqx.field(static=True)
-    motor_zero_speed: float | None = eqx.field(static=True)
+    motor: Motor
     hook_stiffness: AbstractHookStiffness
     hook_twist_ratio: jnp.ndarray
     body: CellBody
@@ -84,6 +81,11 @@ class FlickSwimmer(eqx.Module):
     @property
     def n_nodes(self) -> int:
         return self.rod.x_ref.shape[0]
+
+    @property
+    def motor_torque(self):
+        """The motor's torque below the knee of its law (N m; > 0: forward run)."""
+        return self.motor.torque
 
     @property
     def node_eps(self):
@@ -112,16 +114,18 @@ class FlickSwimmer(eqx.Module):
     def motor_torque_at(self, psi_dot):
         """Motor torque (N m) at motor rate `psi_dot` (rad/s, relative to the body).
 
-        Constant (`motor_torque`, the paper's "nearly constant motor torque") up to the knee
-        speed, then falling linearly to zero at `motor_zero_speed` and negative beyond (a
-        motor driven faster than its zero-torque speed resists); constant at every speed
-        when `motor_knee` is None. Speeds count in the sense `motor_torque` drives.
+        Constant (`motor.torque`, the paper's "nearly constant motor torque") up to the knee
+        speed 2 pi `motor.knee_hz`, then falling linearly to zero at 2 pi `motor.zero_hz`
+        and negative beyond (a motor driven faster than its zero-torque speed resists);
+        constant at every speed when the motor has no law. Speeds count in the sense the
+        torque drives.
         """
-        if self.motor_knee is None:
-            return self.motor_torque + 0.0 * psi_dot
-        w = jnp.sign(self.motor_torque) * psi_dot
-        slope = (w - self.motor_knee) / (self.motor_zero_speed - self.motor_knee)
-        return self.motor_torque * (1.0 - jnp.maximum(slope, 0.0))
+        t0 = self.motor.torque
+        if self.motor.knee_hz is None:
+            return t0 + 0.0 * psi_dot
+        knee, zero = 2 * jnp.pi * self.motor.knee_hz, 2 * jnp.pi * self.motor.zero_hz
+        slope = (jnp.sign(t0) * psi_dot - knee) / (zero - knee)
+        return t0 * (1.0 - jnp.maximum(slope, 0.0))
 
     def k_h(self, t=0.0):
         """k_H = EI / (|M_M| L_H) of the hook at time t (paper §II.B)."""
@@ -175,9 +179,7 @@ def flick_swimmer(
     hook: Hook | None = None,
     fluid: Fluid | None = None,
     *,
-    motor_torque: float = 2000e-21,
-    motor_knee: float | None = None,
-    motor_zero_speed: float | None = None,
+    motor: Motor | None = None,
     hook_stiffness: AbstractHookStiffness | None = None,
     n_hook: int = 10,
     n_flagellum: int = 30,
@@ -190,10 +192,10 @@ def flick_swimmer(
 ) -> FlickSwimmer:
     """Build the coupled swimmer (module doc); defaults Table I, hook EI = hook.EI.
 
-    **Arguments:** `body`, `flagellum`, `hook`, `fluid` (defaults: Table I), `motor_torque`
-    (N m, > 0: forward run; |M_M| in [1e-21, 1e-16]), `motor_knee` and `motor_zero_speed`
-    (rad/s, 0 < knee < zero speed <= 1e8, both or neither: the torque-speed law of
-    `FlickSwimmer.motor_torque_at`; default: constant torque), `hook_stiffness` (default
+    **Arguments:** `body`, `flagellum`, `hook`, `fluid` (defaults: Table I), `motor`
+    (`jaxflick.params.Motor`; torque > 0: forward run, |torque| in [1e-21, 1e-16] N m; its
+    torque-speed law in Hz, `FlickSwimmer.motor_torque_at`; default: `Motor()`, the
+    typical torque held constant at every speed), `hook_stiffness` (default
     `ConstantStiffness(hook.EI)`), `n_hook` (>= 10 recommended; >= 1), `n_flagellum` (>= 2),
     `n_body` (>= 50 body points), `n_sub` (quadrature points per rod node: "per_node"
     (default): `jaxflick.rod.quadrature_counts`, enough that their spacing is <= the
@@ -210,25 +212,14 @@ def flick_swimmer(
     flagellum = Flagellum() if flagellum is None else flagellum
     hook = Hook() if hook is None else hook
     fluid = Fluid() if fluid is None else fluid
-    check_range("motor_torque", abs(float(motor_torque)), low=1e-21, high=1e-16, unit="N m")
+    motor = Motor() if motor is None else motor
+    if not isinstance(motor, Motor):
+        raise ValueError(f"motor = {motor!r} is invalid: need a jaxflick.params.Motor")
+    check_range("motor.torque", abs(float(motor.torque)), low=1e-21, high=1e-16, unit="N m")
     check_range("eps_factor", eps_factor, low=0.5, low_inclusive=True, high=10.0)
     check_range("body_eps_ratio", body_eps_ratio, high=2.0)
     check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
     check_range("contact_stiffness", contact_stiffness, low_inclusive=True, high=100.0, unit="N/m")
-    if (motor_knee is None) != (motor_zero_speed is None):
-        raise ValueError(
-            f"motor_knee = {motor_knee} and motor_zero_speed = {motor_zero_speed}: give both "
-            "(a torque-speed law) or neither (constant torque)"
-        )
-    if motor_knee is not None:
-        check_range("motor_zero_speed", motor_zero_speed, high=1e8, unit="rad/s")
-        check_range(
-            "motor_knee",
-            motor_knee,
-            high=float(motor_zero_speed),
-            high_inclusive=False,
-            unit="rad/s",
-        )
     if int(n_body) < 50:
         raise ValueError(f"n_body = {n_body} is invalid: need >= 50 body points")
     hook_stiffness = ConstantStiffness(hook.EI) if hook_stiffness is None else hook_stiffness
@@ -259,9 +250,7 @@ def flick_swimmer(
         body_eps=be,
         body_inverse=0.5 * (inv + inv.T),
         viscosity=jnp.asarray(fluid.viscosity),
-        motor_torque=jnp.asarray(float(motor_torque)),
-        motor_knee=None if motor_knee is None else float(motor_knee),
-        motor_zero_speed=None if motor_zero_speed is None else float(motor_zero_speed),
+        motor=motor,
         hook_stiffness=hook_stiffness,
         hook_twist_ratio=jnp.asarray(float(hook.GJ) / float(hook.EI)),
         body=body,

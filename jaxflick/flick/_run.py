@@ -2,20 +2,67 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .._cache import cached_arrays
 from .._validate import check_range
-from ..params import CellBody, Flagellum, Fluid, Hook
+from ..params import MOTOR_TORQUE_TYPICAL, CellBody, Flagellum, Fluid, Hook, Motor
 from . import _analysis as A
 from ._dynamics import FlickSolution, simulate
-from ._model import flick_swimmer
+from ._model import FlickSwimmer, flick_swimmer
 from ._stiffness import ConstantStiffness, WindingStiffness
 
-__all__ = ["RESOLUTIONS", "run_flick"]
+__all__ = ["RESOLUTIONS", "RUN_MOTOR", "FlickRun", "run_flick"]
 
 #: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`.
 RESOLUTIONS = {"quick": (20, 12, 100), "default": (20, 30, 200), "fine": (40, 40, 400)}
+
+#: `run_flick`'s default motor: the typical torque, constant up to 1700 Hz (the fastest
+#: rotation measured in swimming V. alginolyticus, Magariyama et al. 1994) and zero at
+#: twice that (an assumption; docs/references.md).
+RUN_MOTOR = Motor(MOTOR_TORQUE_TYPICAL, knee_hz=1700.0, zero_hz=3400.0)
+
+
+class FlickRun(NamedTuple):
+    """One analysed run of the coupled swimmer (`run_flick`); angles in degrees.
+
+    **Attributes:**
+    - `model`: the `FlickSwimmer` simulated.
+    - `ts`: (T,) saved times (s), ending at `stop_time` if the run stopped.
+    - `ys`: (T, n_state) flat states (`unpack`).
+    - `hook_angle`, `flagellum_angle`: (T,) hook and flagellum deflection from the body
+      axis (`deflection`).
+    - `reorientation`: (T,) angle turned by the body axis since t = 0.
+    - `centre`, `axis`: (T, 3) body centre (m) and axis (lab).
+    - `rod_x`: (T, N+1, 3) rod nodes (m, lab).
+    - `k_h_t`: (T,) k_H of the hook at each saved time.
+    - `motor_rate`: (T,) motor rate relative to the body (Hz).
+    - `stop_time`: s, nan if the run stayed inside the model.
+    - `flick_time`, `flick_reorientation`: first time the flagellum deflection reaches
+      60 deg and the body's reorientation then (nan if never).
+    - `num_steps`: accepted steps; `wall_time`: seconds of the computing run.
+    - `resolution`: (n_hook, n_flagellum, n_body).
+    """
+
+    model: FlickSwimmer
+    ts: np.ndarray
+    ys: np.ndarray
+    hook_angle: np.ndarray
+    flagellum_angle: np.ndarray
+    reorientation: np.ndarray
+    centre: np.ndarray
+    axis: np.ndarray
+    rod_x: np.ndarray
+    k_h_t: np.ndarray
+    motor_rate: np.ndarray
+    stop_time: float
+    flick_time: float
+    flick_reorientation: float
+    num_steps: int
+    wall_time: float
+    resolution: tuple
 
 
 def run_flick(
@@ -23,9 +70,8 @@ def run_flick(
     *,
     duration: float = 10e-3,
     n_save: int = 41,
-    motor_torque: float = 2000e-21,
-    motor_knee_hz: float | None = 1700.0,
-    motor_zero_hz: float | None = 3400.0,
+    motor: Motor | None = None,
+    hook: Hook | None = None,
     wound_k_h: float | None = None,
     t_wind: float = 0.0,
     tau: float = 5e-3,
@@ -36,18 +82,17 @@ def run_flick(
     stop_when_invalid: bool = True,
     progress: bool = False,
     cache: bool = True,
-) -> dict:
+) -> FlickRun:
     """Simulate a forward run from a slightly tilted hook and report the flick.
 
-    **Arguments:** `k_h` (hook stiffness parameter EI / (M_M L_H) during the run, in (0, 100);
-    sets EI = k_h M_M L_H), `duration` (s, (0, 1]), `n_save` (>= 3 saved states),
-    `motor_torque` (N m), `motor_knee_hz`, `motor_zero_hz` (the motor's torque-speed law:
-    constant torque up to the knee, zero at the zero-torque rate, in revolutions per second
-    relative to the body; default knee 1700 Hz, the fastest rotation measured in swimming
-    V. alginolyticus (Magariyama et al. 1994), and zero torque at twice that, our
-    assumption; None, None: constant torque at every speed, the paper's model; a forward
-    run turns at ~1100 Hz, below the knee), `wound_k_h` (if given, the hook stiffens from
-    `k_h` toward it, starting at `t_wind` with time constant `tau`: `WindingStiffness`),
+    **Arguments:** `k_h` (hook stiffness parameter EI / (|M_M| L_H) during the run, in
+    (0, 100); sets the hook's EI = k_h |M_M| L_H), `duration` (s, (0, 1]), `n_save` (>= 3
+    saved states), `motor` (`jaxflick.params.Motor`, default `RUN_MOTOR`; `Motor(torque)`
+    without a law: constant torque at every speed, the paper's model; a forward run turns
+    at ~1100 Hz, below the default knee), `hook` (`jaxflick.params.Hook`, default Table I:
+    its length, radius and GJ / EI are used, its EI is set by `k_h`), `wound_k_h` (if
+    given, the hook stiffens from `k_h` toward it, starting at `t_wind` with time constant
+    `tau`: `WindingStiffness`),
     `body` (default Table I), `resolution` (a `RESOLUTIONS` name or (n_hook, n_flagellum,
     n_body)), `tilt` (initial hook deflection, rad), `rtol` (step control),
     `stop_when_invalid` (end the run at the first saved state outside the model,
@@ -66,23 +111,27 @@ def run_flick(
     check_range("duration", duration, high=1.0, unit="s")
     if int(n_save) < 3:
         raise ValueError(f"n_save = {n_save} is invalid: need >= 3")
-    if (motor_knee_hz is None) != (motor_zero_hz is None):
-        raise ValueError("motor_knee_hz and motor_zero_hz: give both or neither")
+    motor = RUN_MOTOR if motor is None else motor
+    if not isinstance(motor, Motor):
+        raise ValueError(f"motor = {motor!r} is invalid: need a jaxflick.params.Motor")
+    hook = Hook() if hook is None else hook
+    if not isinstance(hook, Hook):
+        raise ValueError(f"hook = {hook!r} is invalid: need a jaxflick.params.Hook")
     if wound_k_h is not None:
         check_range("wound_k_h", wound_k_h, high=100.0)
     if isinstance(resolution, str) and resolution not in RESOLUTIONS:
         raise ValueError(f"resolution = {resolution!r} invalid; valid: {sorted(RESOLUTIONS)}")
     res = RESOLUTIONS[resolution] if isinstance(resolution, str) else tuple(resolution)
     body = CellBody() if body is None else body
-    hook = Hook()
     lh = float(hook.length)
-    ei = float(k_h) * abs(float(motor_torque)) * lh
+    torque = abs(float(motor.torque))
+    ei = float(k_h) * torque * lh
     if wound_k_h is None:
         stiff = ConstantStiffness(ei)
     else:
         stiff = WindingStiffness(
             unwound=ei,
-            wound=float(wound_k_h) * abs(float(motor_torque)) * lh,
+            wound=float(wound_k_h) * torque * lh,
             t_wind=t_wind,
             tau=tau,
         )
@@ -91,9 +140,7 @@ def run_flick(
         Flagellum(),
         hook,
         Fluid(),
-        motor_torque=motor_torque,
-        motor_knee=None if motor_knee_hz is None else 2 * np.pi * float(motor_knee_hz),
-        motor_zero_speed=None if motor_zero_hz is None else 2 * np.pi * float(motor_zero_hz),
+        motor=motor,
         hook_stiffness=stiff,
         n_hook=res[0],
         n_flagellum=res[1],
@@ -124,12 +171,12 @@ def run_flick(
         )
 
     key = dict(
-        version=3,
         k_h=float(k_h),
         duration=float(duration),
         n_save=int(n_save),
-        motor_torque=float(motor_torque),
-        motor_law=None if motor_knee_hz is None else [float(motor_knee_hz), float(motor_zero_hz)],
+        motor_torque=float(motor.torque),
+        motor_law=None if motor.knee_hz is None else [float(motor.knee_hz), float(motor.zero_hz)],
+        hook=[float(hook.length), float(hook.radius), float(hook.GJ) / float(hook.EI)],
         stop_when_invalid=bool(stop_when_invalid),
         wound_k_h=None if wound_k_h is None else float(wound_k_h),
         t_wind=float(t_wind),
@@ -148,7 +195,7 @@ def run_flick(
     centre, axis, rod_x = A.trajectory(model, sol)
     reo = A.axis_turn(axis)  # = A.reorientation, from the trajectory already computed
     flick_time, flick_reo = A.flick_event(ts, flag_angle, reo)
-    return dict(
+    return FlickRun(
         model=model,
         ts=ts,
         ys=arr["ys"],
@@ -165,5 +212,5 @@ def run_flick(
         flick_reorientation=flick_reo,
         num_steps=int(arr["num_steps"]),
         wall_time=float(arr["wall_time"]),
-        resolution=res,
+        resolution=tuple(res),
     )

@@ -137,14 +137,14 @@ def write_flick_movie(path, ts, rod_x, centre, axis, body_a, body_b, *, n_hook, 
 
 
 def write_run_movie(path, run, *, title=""):
-    """`write_flick_movie` of one `jaxflick.flick.run_flick` result. **Returns:** the path."""
-    m = run["model"]
+    """`write_flick_movie` of one `jaxflick.flick.FlickRun`. **Returns:** the path."""
+    m = run.model
     return write_flick_movie(
         path,
-        run["ts"],
-        run["rod_x"],
-        run["centre"],
-        run["axis"],
+        run.ts,
+        run.rod_x,
+        run.centre,
+        run.axis,
         m.body.a,
         m.body.b,
         n_hook=m.n_hook,

@@ -30,25 +30,25 @@ ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplit
 FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
 FLICK_TILT = 0.3  # rad (17 deg)
 WIND_DURATION = 15e-3
-FLICK_RESOLUTION = "quick"  # (20, 12, 100): ~5 min per 15 ms run on one core
+FLICK_RESOLUTION = "quick"  # (20, 12, 100): the contact phase needs small steps
 BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
 
 
 def _summary(r, dur):
-    fa = r["flagellum_angle"]
+    fa = r.flagellum_angle
     return dict(
         duration_ms=1e3 * dur,
-        simulated_ms=1e3 * float(r["ts"][-1]),
+        simulated_ms=1e3 * float(r.ts[-1]),
         max_flagellum_deflection_deg=float(np.max(fa)),
-        max_hook_deflection_deg=float(np.max(r["hook_angle"])),
-        final_reorientation_deg=float(r["reorientation"][-1]),
-        flick=bool(np.isfinite(r["flick_time"])),
-        flick_time_ms=finite_or_none(1e3 * r["flick_time"]),
-        flick_reorientation_deg=finite_or_none(r["flick_reorientation"]),
-        max_motor_rate_hz=float(np.max(np.abs(r["motor_rate"]))),
-        stopped_invalid_ms=finite_or_none(1e3 * r["stop_time"]),
-        steps=r["num_steps"],
+        max_hook_deflection_deg=float(np.max(r.hook_angle)),
+        final_reorientation_deg=float(r.reorientation[-1]),
+        flick=bool(np.isfinite(r.flick_time)),
+        flick_time_ms=finite_or_none(1e3 * r.flick_time),
+        flick_reorientation_deg=finite_or_none(r.flick_reorientation),
+        max_motor_rate_hz=float(np.max(np.abs(r.motor_rate))),
+        stopped_invalid_ms=finite_or_none(1e3 * r.stop_time),
+        steps=r.num_steps,
     )
 
 
@@ -68,22 +68,22 @@ def run(out: Path, quick: bool) -> dict:
     if quick:
         r = run_flick(STIFF, duration=0.3e-3, n_save=7, resolution=resolution)
         summary[f"k_h_{STIFF:g}"] = _summary(r, 0.3e-3)
-        shown = [dict(k_h=STIFF, ts=r["ts"], angle=r["flagellum_angle"])]
+        shown = [dict(k_h=STIFF, ts=r.ts, angle=r.flagellum_angle)]
         movie_run, movie_title = r, f"k_H = {STIFF:g}"
     else:
         onset_shown = []
         for k_h in ONSET_KS:
             r = run_flick(k_h, duration=15e-3, n_save=61, resolution=resolution)
             summary[f"k_h_{k_h:g}"] = _summary(r, 15e-3)
-            onset_shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["hook_angle"]))
-            rates[k_h] = growth_rate(r["ts"], r["hook_angle"])
+            onset_shown.append(dict(k_h=k_h, ts=r.ts, angle=r.hook_angle))
+            rates[k_h] = growth_rate(r.ts, r.hook_angle)
             summary[f"k_h_{k_h:g}"]["growth_rate_per_s"] = rates[k_h]
         k_on = onset(list(rates), list(rates.values()))
         fig = fig_flick_deflection(
             onset_shown,
             onset=k_on,
             note="15 ms from a 2.9 deg hook tilt, resolution (hook, flagellum, body) = "
-            f"{r['resolution']}",
+            f"{r.resolution}",
             ylabel="hook deflection (deg)",
         )
         save_figure(fig, out / "fig_flick_onset.png", dpi=150)
@@ -112,14 +112,14 @@ def run(out: Path, quick: bool) -> dict:
         for k_h, dur in FLICK_RUNS:
             r = flicks[k_h] = tilted(k_h, dur)
             summary[f"flick_k_h_{k_h:g}"] = _summary(r, dur)
-            shown.append(dict(k_h=k_h, ts=r["ts"], angle=r["flagellum_angle"]))
+            shown.append(dict(k_h=k_h, ts=r.ts, angle=r.flagellum_angle))
         wound = tilted(0.25, WIND_DURATION, wound_k_h=WOUND_K_H, tau=2e-3)
         summary["winding_0.25_to_1.1_tau_2ms"] = _summary(wound, WIND_DURATION)
         shown.append(
             dict(
                 k_h=0.2501,
-                ts=wound["ts"],
-                angle=wound["flagellum_angle"],
+                ts=wound.ts,
+                angle=wound.flagellum_angle,
                 label=(f"$k_H$ = 0.25 -> {WOUND_K_H:g} (winding, tau = 2 ms)"),
             )
         )
@@ -131,15 +131,15 @@ def run(out: Path, quick: bool) -> dict:
             summary[f"body_{1e6 * length:.1f}um_k_h_0.25"] = s
             reo.append(s["flick_reorientation_deg"] if s["flick"] else s["final_reorientation_deg"])
             flicked.append(s["flick"])
-        best = max(flicks.values(), key=lambda r: float(np.max(r["flagellum_angle"])))
+        best = max(flicks.values(), key=lambda r: float(np.max(r.flagellum_angle)))
         result["flick_flagellum_deflection_deg"] = dict(
-            ours=float(np.max(best["flagellum_angle"])),
+            ours=float(np.max(best.flagellum_angle)),
             paper=90.0,
             note=(
                 "largest flagellum deflection of the flick runs (k_H = "
                 + ", ".join(f"{k:g}" for k in flicks)
                 + ", Table I body) vs the ~90 deg seen in flicks (paper §I, Son et al.); "
-                "our runs end 3-5 ms after the 60 deg flick threshold, still turning"
+                "each run ends at its duration or where the rod leaves the model"
             ),
         )
         lengths = [length for length, _ in BODY_RUNS]
@@ -156,7 +156,7 @@ def run(out: Path, quick: bool) -> dict:
             at_flick=flicked,
         )
         movie_run, movie_title = flicks[0.25], "k_H = 0.25"
-    note = f"resolution (hook, flagellum, body) = {movie_run['resolution']}"
+    note = f"resolution (hook, flagellum, body) = {movie_run.resolution}"
     if quick:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
     else:
@@ -164,9 +164,9 @@ def run(out: Path, quick: bool) -> dict:
     fig = fig_flick_deflection(shown, onset=result.get("onset_k_h", {}).get("ours"), note=note)
     save_figure(fig, out / "fig_flick_deflection.png", dpi=150)
     fig = fig_flick_trajectory(
-        movie_run["centre"],
-        movie_run["axis"],
-        movie_run["ts"],
+        movie_run.centre,
+        movie_run.axis,
+        movie_run.ts,
         title=f"{movie_title}: body-centre trajectory",
     )
     save_figure(fig, out / "fig_flick_trajectory.png", dpi=150)
@@ -177,7 +177,7 @@ def run(out: Path, quick: bool) -> dict:
         figures += ["fig_flick_onset.png", "fig_flick_reorientation.png"]
     result.update(
         runs=summary,
-        resolution=list(movie_run["resolution"]),
+        resolution=list(movie_run.resolution),
         figures=figures,
         movies=[movie.name],
         note=(

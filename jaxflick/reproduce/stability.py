@@ -157,7 +157,7 @@ def compute(quick: bool) -> dict:
         k_failed_max=float(np.max(ks[~np.asarray(sweep.success)]))
         if np.any(~np.asarray(sweep.success))
         else float("nan"),
-        motor_torque=float(sw.motor_torque),
+        motor_torque=float(sw.motor.torque),
     )
 
 

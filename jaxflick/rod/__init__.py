@@ -21,6 +21,7 @@ from ._coupling import SegmentCoupling as SegmentCoupling
 from ._coupling import centreline_zeta_perp as centreline_zeta_perp
 from ._coupling import quadrature_counts as quadrature_counts
 from ._coupling import sub_points as sub_points
+from ._dynamics import SIMULATE_RESULTS as SIMULATE_RESULTS
 from ._dynamics import RodSolution as RodSolution
 from ._dynamics import RodState as RodState
 from ._dynamics import arclength_change as arclength_change
@@ -56,6 +57,7 @@ __all__ = [
     "local_drag",
     "node_lengths",
     "RodSolution",
+    "SIMULATE_RESULTS",
     "RodState",
     "arclength_change",
     "endpoint_displacement",

@@ -135,15 +135,25 @@ def _rhs(t, y, args, mob=None):
     return du / UM, qdot_from_omega(yq, dw)
 
 
+#: reasons of `RodSolution.result` (index = code)
+SIMULATE_RESULTS = (
+    "successful",
+    "the integration stopped early (max_steps reached or a failed step)",
+)
+
+
 class RodSolution(eqx.Module):
     """Time series: `ts` (T,) s, `x` (T, N+1, 3) m, `q` (T, N+1, 4) unit; `num_steps`,
-    `num_rejected` (accepted / rejected steps of the adaptive integrator; Euler: fixed)."""
+    `num_rejected` (accepted / rejected steps of the adaptive integrator; Euler: fixed);
+    `result` (int code indexing `SIMULATE_RESULTS`, 0: successful; the states after a
+    failure are not meaningful)."""
 
     ts: jnp.ndarray
     x: jnp.ndarray
     q: jnp.ndarray
     num_steps: jnp.ndarray
     num_rejected: jnp.ndarray
+    result: jnp.ndarray = eqx.field(default=0, converter=jnp.asarray)
 
 
 def simulate(
@@ -162,6 +172,7 @@ def simulate(
     loop: str = "while",
     jacobian: str = "frozen",
     adjoint: dfx.AbstractAdjoint | None = None,
+    throw: bool = True,
 ) -> RodSolution:
     """Integrate the rod from ts[0] to ts[-1] with a stiff (implicit) adaptive integrator.
 
@@ -176,9 +187,13 @@ def simulate(
     gradients), `jacobian` (ros2: "frozen" = mobility frozen in the Jacobian, a W-method
     Jacobian, ROS2 keeps order 2 for any Jacobian; "exact" = full jacfwd),
     `adjoint` (diffrax solvers only;
-    default RecursiveCheckpointAdjoint).
+    default RecursiveCheckpointAdjoint), `throw` (raise when the integration stops early;
+    False: return with the failure's code in `result`, e.g. inside `vmap`).
     **Returns:** `RodSolution` at `ts`.
+    **Raises:** an equinox runtime error with the reason when `throw` and the run fails.
     """
+    if not isinstance(throw, bool):
+        raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
     if solver not in ("ros2", "kvaerno5", "kvaerno3"):
         raise ValueError(f"solver = {solver!r} invalid; valid: 'ros2', 'kvaerno5', 'kvaerno3'")
     if jacobian not in ("frozen", "exact"):
@@ -206,6 +221,7 @@ def simulate(
         loop,
         jacobian,
         adjoint,
+        throw,
     )
 
 
@@ -225,6 +241,7 @@ def _simulate(
     loop,
     jacobian,
     adjoint,
+    throw,
 ):
     s0 = initial_state(rod, base, ts[0]) if state0 is None else state0
     s0 = RodState(*_to_body(base, ts[0], s0.x, s0.q))
@@ -273,11 +290,13 @@ def _simulate(
             loop=loop,
             jac=None if jacobian == "exact" else jac_frozen,
         )
-        ys = eqx.error_if(ys, st["hit_max_steps"], "rod.simulate: max_steps reached")
+        if throw:
+            ys = eqx.error_if(ys, st["hit_max_steps"], "rod.simulate: max_steps reached")
         xs, qs = jax.vmap(lambda t, a, b: _to_lab(base, t, a * UM, qnormalize(b)))(
             ts, ys[:, : 3 * n1].reshape(-1, n1, 3), ys[:, 3 * n1 :].reshape(-1, n1, 4)
         )
-        return RodSolution(ts, xs, qs, st["accepted"], st["rejected"])
+        result = jnp.where(st["hit_max_steps"], 1, 0)
+        return RodSolution(ts, xs, qs, st["accepted"], st["rejected"], result)
     y0 = (s0.x / UM, s0.q)
     slv = {"kvaerno5": dfx.Kvaerno5, "kvaerno3": dfx.Kvaerno3}[solver]()
     sol = dfx.diffeqsolve(
@@ -292,9 +311,13 @@ def _simulate(
         stepsize_controller=dfx.PIDController(rtol=rtol, atol=atol),
         max_steps=max_steps,
         adjoint=dfx.RecursiveCheckpointAdjoint() if adjoint is None else adjoint,
+        throw=throw,
     )
     xs, qs = jax.vmap(lambda t, a, b: _to_lab(base, t, a * UM, qnormalize(b)))(ts, *sol.ys)
-    return RodSolution(ts, xs, qs, sol.stats["num_accepted_steps"], sol.stats["num_rejected_steps"])
+    result = jnp.where(sol.result == dfx.RESULTS.successful, 0, 1)
+    return RodSolution(
+        ts, xs, qs, sol.stats["num_accepted_steps"], sol.stats["num_rejected_steps"], result
+    )
 
 
 @eqx.filter_jit

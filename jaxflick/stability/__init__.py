@@ -29,7 +29,8 @@ trajectories): `line_map` (the 1-D line Poincare map g of §III.A) and `section_
 long time evolution sampled once per revolution).
 
 Layout: `_map` (section, return map, Floquet, sweep), `_critical` (k_H*, batch,
-sensitivities), `_crosscheck` (line map, section points).
+sensitivities through a `build`), `_stokeslet` (the Stokeslet resistances and sensitivities
+through them), `_crosscheck` (line map, section points).
 """
 
 from ._critical import CRITICAL_RESULTS as CRITICAL_RESULTS
@@ -39,9 +40,6 @@ from ._critical import critical_kh as critical_kh
 from ._critical import critical_kh_batch as critical_kh_batch
 from ._critical import geometry_builder as geometry_builder
 from ._critical import kh_sensitivities as kh_sensitivities
-from ._critical import kh_sensitivities_stokeslet as kh_sensitivities_stokeslet
-from ._critical import kh_star_stokeslet as kh_star_stokeslet
-from ._critical import stokeslet_resistances as stokeslet_resistances
 from ._crosscheck import LineMap as LineMap
 from ._crosscheck import line_map as line_map
 from ._crosscheck import section_points as section_points
@@ -53,6 +51,9 @@ from ._map import precession_sweep as precession_sweep
 from ._map import return_map as return_map
 from ._map import section_orientation as section_orientation
 from ._map import spectral_radius as spectral_radius
+from ._stokeslet import kh_sensitivities_stokeslet as kh_sensitivities_stokeslet
+from ._stokeslet import kh_star_stokeslet as kh_star_stokeslet
+from ._stokeslet import stokeslet_resistances as stokeslet_resistances
 
 __all__ = [
     "CRITICAL_RESULTS",

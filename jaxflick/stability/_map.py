@@ -14,7 +14,7 @@ import optimistix as optx
 
 from .._validate import check_range
 from ..geometry import qmat, qmul
-from ..swim import Swimmer, Trajectory, _rates, quaternion_from_axis, simulate
+from ..swim import Swimmer, Trajectory, eq7_rates, quaternion_from_axis, simulate
 
 _TWO_PI = 2 * jnp.pi
 
@@ -39,7 +39,7 @@ def _gamma_field(sw, Rc, Rf, hk):
     def f(g, y, args):
         del g, args
         q = y["q"]
-        _, Oc, Of, _, _ = _rates(sw, Rc, Rf, hk, q)
+        _, Oc, Of, _, _ = eq7_rates(sw, Rc, Rf, hk, q)
         Om = Of - Oc
         u = qmat(q)[:, 1]
         du = jnp.cross(Om, u)
@@ -224,16 +224,21 @@ class PrecessionSweep(eqx.Module):
 
     **Attributes:** `theta_min`, `theta_max` (rad) and `radius` (m; largest distance of the
     flagellum end point from the body axis) in the long-time window (NaN where the run
-    failed); `theta_max_all` (rad, whole run); `success` (bool: False where the run hit the
-    step limit); `trajectories` (a batched `swim.Trajectory`, or None unless kept).
+    failed); `theta_max_all` (rad, whole run); `result` (int codes indexing
+    `swim.SIMULATE_RESULTS`, 0 successful) and `success` (= result == 0); `trajectories` (a
+    batched `swim.Trajectory`, or None unless kept).
     """
 
     theta_min: jnp.ndarray
     theta_max: jnp.ndarray
     radius: jnp.ndarray
     theta_max_all: jnp.ndarray
-    success: jnp.ndarray
+    result: jnp.ndarray
     trajectories: Trajectory | None = None
+
+    @property
+    def success(self):
+        return self.result == 0
 
 
 def precession_sweep(
@@ -283,6 +288,6 @@ def precession_sweep(
         theta_max=jnp.where(tr.success, jnp.max(th, axis=1), nan),
         radius=jnp.where(tr.success, jnp.max(rad, axis=1), nan),
         theta_max_all=jnp.max(jnp.where(ok & jnp.isfinite(tr.theta), tr.theta, -jnp.inf), axis=1),
-        success=tr.success,
+        result=tr.result,
         trajectories=tr if keep_trajectories else None,
     )

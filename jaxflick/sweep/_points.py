@@ -49,10 +49,9 @@ PARAMETERS: dict[str, Parameter] = {
     "k_h": Parameter(_NONE, 0.0, 100.0, "k_H = EI / (|M_M| L_H)"),
     "motor_torque": Parameter(
         Unit("N_m", "pN_nm", 1e-21),
-        -1e-12,
         0.0,
-        "motor torque M_M (< 0, the paper's CCW)",
-        high_inclusive=False,
+        1e-12,
+        "motor torque (params.Motor: > 0 drives a forward run)",
     ),
     "speed": Parameter(Unit("m_per_s", "um_per_s", 1e-6), 0.0, 1.0, "swimming speed"),
     "m": Parameter(_NONE, 0.0, 10.0, "bending torque M_app / |M_M|", low_inclusive=True),
@@ -84,7 +83,7 @@ def _defaults() -> dict[str, float]:
         "filament_radius": float(f.filament_radius),
         "hook_length": float(h.length),
         "hook_ei": EI_UNWOUND,
-        "motor_torque": -MOTOR_TORQUE_TYPICAL,
+        "motor_torque": MOTOR_TORQUE_TYPICAL,
         "gamma": 1.0,
         "viscosity": float(w.viscosity),
     }

@@ -95,7 +95,7 @@ def _prep_end_angles(rows, options):
         "k_h": _k_h_of(rows),
         "m": np.asarray(rows["m"]),
         "gamma": np.asarray(rows["gamma"]),
-        "sign": np.sign(rows["motor_torque"]),
+        "sign": -np.sign(rows["motor_torque"]),  # sgn(M_M), M_M = -torque (params.Motor)
     }
 
 

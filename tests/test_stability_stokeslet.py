@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from jaxflick import stability as st
-from jaxflick.stability._critical import _table1
+from jaxflick.stability._stokeslet import _table1
 
 COARSE = dict(n_body=100, n_rings=60, n_per_ring=4)  # fast test only (below the tube rule)
 
