@@ -67,45 +67,60 @@ def _draw(ax, flex, rigid, lim):
 
 
 def save_animation(fig, draw, n_frames, path, fps):
-    """Render `draw(i)` for i < n_frames on `fig` into `path`: GIF via PillowWriter, `.mp4`
-    via FFMpegWriter (ffmpeg on PATH, else `ValueError`). **Returns:** the path."""
+    """Render `draw(i)` for i < n_frames on `fig` into `path`: a GIF (Pillow; the figure
+    drawn once per frame), or `.mp4` via FFMpegWriter (ffmpeg on PATH, else `ValueError`).
+    **Returns:** the path."""
     import shutil
     from pathlib import Path
 
     from matplotlib import animation
+    from PIL import Image
 
     path = Path(path)
-    anim = animation.FuncAnimation(fig, draw, frames=n_frames, blit=False)
     if path.suffix == ".mp4":
         if shutil.which("ffmpeg") is None:
             raise ValueError(f"{path}: writing MP4 needs ffmpeg on PATH; use a .gif path")
+        anim = animation.FuncAnimation(fig, draw, frames=n_frames, blit=False)
         anim.save(str(path), writer=animation.FFMpegWriter(fps=fps))
-    else:
-        anim.save(str(path), writer=animation.PillowWriter(fps=fps))
+        return path
+    canvas = fig.canvas
+    frames = []
+    for i in range(n_frames):
+        draw(i)
+        canvas.draw()
+        rgba = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba())
+        frames.append(rgba.convert("RGB"))
+    frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
     return path
 
 
 def write_movie(path, ts, flex, rigid, *, title="", fps=12):
     """Animate flexible vs rigid centrelines (T, n, 3) m over times ts (T,) into `path`.
 
-    GIF via PillowWriter; a `.mp4` path uses FFMpegWriter (requires ffmpeg on PATH).
-    **Returns:** the path written.
+    GIF via PillowWriter; a `.mp4` path uses FFMpegWriter (requires ffmpeg on PATH). The
+    axes are laid out once, on the first frame; later frames move the two lines and the
+    title only. **Returns:** the path written.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    flex, rigid = np.asarray(flex), np.asarray(rigid)
-    allp = np.concatenate([flex, rigid], axis=1).reshape(-1, 3) * 1e6
+    flex, rigid = np.asarray(flex) * 1e6, np.asarray(rigid) * 1e6
+    allp = np.concatenate([flex, rigid], axis=1).reshape(-1, 3)
     lo, hi = allp.min(0), allp.max(0)
     c, half = (lo + hi) / 2, (hi - lo).max() / 2 + 0.1
     lim = [(c[i] - half, c[i] + half) for i in range(3)]
     fig = Figure(figsize=(4.5, 4.0), constrained_layout=True)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(projection="3d")
+    _draw(ax, flex[0] * 1e-6, rigid[0] * 1e-6, lim)
+    line_rigid, line_flex = ax.lines
+    heading = ax.set_title(f"{title}  t = {1e3 * ts[0]:.2f} ms", fontsize=8)
+    fig.canvas.draw()
+    fig.set_layout_engine("none")  # keep the first frame's layout: the limits are fixed
 
     def draw(i):
-        ax.clear()
-        _draw(ax, flex[i], rigid[i], lim)
-        ax.set_title(f"{title}  t = {1e3 * ts[i]:.2f} ms", fontsize=8)
+        line_rigid.set_data_3d(rigid[i, :, 0], rigid[i, :, 1], rigid[i, :, 2])
+        line_flex.set_data_3d(flex[i, :, 0], flex[i, :, 1], flex[i, :, 2])
+        heading.set_text(f"{title}  t = {1e3 * ts[i]:.2f} ms")
         return []
 
     return save_animation(fig, draw, len(ts), path, fps)
