@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from .._io import save_figure
-from .._parallel import thread_map
 from ._paper import KH_STAR
 
 PAPER_MAX_ARCLENGTH = 2e-3
@@ -54,17 +53,12 @@ def compute(quick: bool) -> dict:
     sw, sw_src = build_swimmer(quick)
     source = f"rigid swimmer (jaxflick.swim.simulate, LinearHook); resistance: {sw_src}"
     k_star = float(stability.critical_kh(sw).k_h)
-    windows = dict(
-        zip(
-            ks,
-            thread_map(
-                lambda k: swim.precessing_window(
-                    sw, k, n_transient, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS
-                ),
-                ks,
-            ),
+    windows = {
+        k: swim.precessing_window(
+            sw, k, n_transient, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS
         )
-    )
+        for k in ks
+    }
     results = []
     for k in ks:
         t, xb, qb, half, t_rev, theta = windows[k]
@@ -83,8 +77,8 @@ def compute(quick: bool) -> dict:
         )
     halves = [r["half"] for r in results if r["precessing"]]
     match = max(halves) if halves else 2 * results[0]["t_rev"]
-
-    def case(r):
+    out = []
+    for r in results:
         dur = min(r["half"] if r["precessing"] else match, max_revs * r["t_rev"])
         t = r["t"]
         # the window (plus a 2-revolution margin) must lie inside the rigid trajectory
@@ -98,25 +92,27 @@ def compute(quick: bool) -> dict:
         disp = np.asarray(R.endpoint_displacement(rod, base, sol))
         stretch, seg = R.arclength_change(sol)
         rig = np.asarray(jnp.stack([R.rigid_state(rod, base, tt).x for tt in ts]))
-        return dict(
-            k=r["k"],
-            duration=float(dur),
-            duration_revs=float(dur / r["t_rev"]),
-            truncated=bool(dur < (r["half"] if r["precessing"] else match)),
-            precessing=bool(r["precessing"]),
-            theta_max_deg=r["theta_max"],
-            theta_ref_reached=r["theta_ref_reached"],
-            half_period_revs=(float(r["half"] / r["t_rev"]) if math.isfinite(r["half"]) else None),
-            displacement=float(disp[-1]),
-            disp_t=disp,
-            ts=np.asarray(ts),
-            flex=np.asarray(sol.x),
-            rigid=rig,
-            arclength=float(np.max(np.abs(np.asarray(seg)))),
-            steps=int(sol.num_steps),
+        out.append(
+            dict(
+                k=r["k"],
+                duration=float(dur),
+                duration_revs=float(dur / r["t_rev"]),
+                truncated=bool(dur < (r["half"] if r["precessing"] else match)),
+                precessing=bool(r["precessing"]),
+                theta_max_deg=r["theta_max"],
+                theta_ref_reached=r["theta_ref_reached"],
+                half_period_revs=(
+                    float(r["half"] / r["t_rev"]) if math.isfinite(r["half"]) else None
+                ),
+                displacement=float(disp[-1]),
+                disp_t=disp,
+                ts=np.asarray(ts),
+                flex=np.asarray(sol.x),
+                rigid=rig,
+                arclength=float(np.max(np.abs(np.asarray(seg)))),
+                steps=int(sol.num_steps),
+            )
         )
-
-    out = thread_map(case, results)  # independent runs, one per core
     return dict(rod=rod, cases=out, source=source, n_seg=n_seg, eps=eps, k_star=k_star)
 
 
