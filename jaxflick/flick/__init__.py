@@ -9,7 +9,9 @@ Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 `ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate`, `FlickSolution`,
 `instantaneous`, `rigid_swimmer`, `rigid_trajectory`; diagnostics `deflection`,
 `trajectory`, `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`,
-`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end).
+`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end);
+Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
+`periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results.
 """
 
 from ._analysis import balance_residual as balance_residual
@@ -32,6 +34,17 @@ from ._dynamics import rigid_swimmer as rigid_swimmer
 from ._dynamics import rigid_trajectory as rigid_trajectory
 from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
+from ._floquet import CriticalResult as CriticalResult
+from ._floquet import FloquetResult as FloquetResult
+from ._floquet import PeriodicOrbit as PeriodicOrbit
+from ._floquet import Revolution as Revolution
+from ._floquet import ShapeChart as ShapeChart
+from ._floquet import critical_kh as critical_kh
+from ._floquet import floquet as floquet
+from ._floquet import periodic_orbit as periodic_orbit
+from ._floquet import return_map as return_map
+from ._floquet import shape_chart as shape_chart
+from ._floquet import with_k_h as with_k_h
 from ._model import FlickSwimmer as FlickSwimmer
 from ._model import flick_swimmer as flick_swimmer
 from ._model import full_mobility as full_mobility
@@ -74,4 +87,16 @@ __all__ = [
     "simulate",
     "swimmer_rod",
     "unpack",
+    # Floquet analysis of the forward run (_floquet)
+    "CriticalResult",
+    "FloquetResult",
+    "PeriodicOrbit",
+    "Revolution",
+    "ShapeChart",
+    "critical_kh",
+    "floquet",
+    "periodic_orbit",
+    "return_map",
+    "shape_chart",
+    "with_k_h",
 ]

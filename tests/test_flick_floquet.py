@@ -1,0 +1,182 @@
+"""Tests of the coupled swimmer's Floquet analysis (`jaxflick.flick` return map, periodic
+orbit, multipliers, k_H**), at a small resolution (hook 6, flagellum 6, body 60).
+
+Fast: the Krylov helpers against dense linear algebra, the shape chart, the return map
+against `simulate`, its JVP against finite differences, the fixed point (P(x*) = x*), the
+Arnoldi multipliers against the eigenvalues of the dense `jax.jacfwd(P)`, bad input.
+Validation: k_H** by root finding, with the leading multiplier inside the unit circle above
+it and outside below.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxflick  # noqa: F401  (float64)
+from jaxflick import flick as F
+from jaxflick.flick import _floquet as FQ
+
+SMALL = dict(n_hook=6, n_flagellum=6, n_body=60)
+#: hook stiffness of the fast tests (near the small resolution's onset, so the leading
+#: multipliers are not negligible) and ROS2 steps per revolution
+K_H = 0.5
+N_STEPS = 24
+
+
+@pytest.fixture(scope="module")
+def model():
+    return F.with_k_h(F.flick_swimmer(**SMALL), K_H)
+
+
+@pytest.fixture(scope="module")
+def orbit(model):
+    return F.periodic_orbit(model, n_steps=N_STEPS)
+
+
+@pytest.fixture(scope="module")
+def pmap(model, orbit):
+    """P in the orbit's chart (jitted) and its fixed point u*."""
+    chart = orbit.chart
+    p = jax.jit(lambda u: FQ._section_map(model, chart, u, N_STEPS)[0])
+    return p, chart.coordinates(model, orbit.state)
+
+
+def test_arnoldi_and_gmres_on_a_known_matrix():
+    """On A = V diag(lam) V^-1 (n = 40, known eigenvalues: a complex pair of modulus 0.95,
+    0.8, 0.5 and the rest in [0, 0.1)): 20 Arnoldi steps give the 4 leading eigenvalues to
+    1e-10 with orthonormal basis and A Q_k = Q_{k+1} H; GMRES on A - I reaches its relative
+    tolerance and the solution is the dense solve's."""
+    rng = np.random.default_rng(0)
+    n = 40
+    lam = np.concatenate(
+        [[0.95 * np.exp(0.7j), 0.95 * np.exp(-0.7j), 0.8, 0.5], 0.1 * rng.random(n - 4)]
+    )
+    # a real matrix with these eigenvalues: the pair as a 2x2 rotation-scaling block
+    d = np.diag(lam.real.copy())
+    d[0, 0] = d[1, 1] = lam[0].real
+    d[0, 1], d[1, 0] = lam[0].imag, -lam[0].imag
+    v = rng.standard_normal((n, n))
+    a = jnp.asarray(v @ d @ np.linalg.inv(v))
+    q, h, k = FQ._arnoldi(lambda x: a @ x, jnp.asarray(rng.standard_normal(n)), 20)
+    assert int(k) == 20
+    np.testing.assert_allclose(q @ q.T, np.eye(21), atol=1e-12)
+    np.testing.assert_allclose(a @ q[:20].T, q.T @ h, atol=1e-10)
+    ritz = np.linalg.eigvals(np.asarray(h[:20, :20]))
+    ritz = ritz[np.argsort(-np.abs(ritz))][:4]
+    want = lam[:4][np.argsort(-np.abs(lam[:4]))]
+    for w in want:
+        assert np.min(np.abs(ritz - w)) < 1e-10
+    b = jnp.asarray(rng.standard_normal(n))
+    x, steps, rel = FQ._gmres(lambda y: a @ y - y, b, 40, 1e-9)
+    assert float(rel) <= 1e-9 and int(steps) < 40
+    np.testing.assert_allclose(x, np.linalg.solve(np.asarray(a) - np.eye(n), b), rtol=1e-7)
+
+
+def test_chart_round_trip_and_size(model, orbit):
+    """u -> state -> u is the identity (1e-12); the chart has 6 coordinates per node (no
+    quaternion norms, no pose); the orbit's own frames sit at g = 0."""
+    chart = orbit.chart
+    n = model.n_nodes - 1
+    assert chart.size == 6 * n
+    u0 = chart.coordinates(model, orbit.state)
+    np.testing.assert_allclose(u0[3 * n :], 0.0, atol=1e-14)
+    du = 1e-2 * jax.random.normal(jax.random.PRNGKey(1), u0.shape)
+    np.testing.assert_allclose(
+        chart.coordinates(model, chart.state(model, u0 + du)), u0 + du, atol=1e-12
+    )
+    dy, rot = chart.split(du)
+    assert dy.shape == (n, 3) and rot.shape == (n, 3)
+
+
+def test_return_map_follows_simulate(model):
+    """From a 3 deg hook tilt: one revolution of the map (N_STEPS equal steps in psi) ends
+    where an accurate `simulate` run (rtol = atol = 1e-6) is at the map's period: the motor
+    angle within 1e-3 rad of 2 pi and the rod nodes within 2 nm."""
+    v0 = F.initial_state(model, 0.05)
+    rev = F.return_map(model, v0, n_steps=N_STEPS)
+    assert float(rev.state[7]) == pytest.approx(2 * np.pi, abs=1e-12)
+    sol = F.simulate(
+        model, np.array([0.0, float(rev.period)]), state0=v0, rtol=1e-6, atol=1e-6, dt_max=2e-5
+    )
+    ref = jnp.asarray(sol.ys[-1])
+    x_map = F.lab_rod(model, rev.state)[0]
+    x_ref = F.lab_rod(model, ref)[0]
+    gap = float(jnp.max(jnp.linalg.norm(x_map - x_ref, axis=1)))
+    print(
+        f"psi {float(ref[7]) - 2 * np.pi:+.2e} rad, node gap {1e9 * gap:.3f} nm, period "
+        f"{1e3 * float(rev.period):.4f} ms"
+    )
+    assert float(ref[7]) == pytest.approx(2 * np.pi, abs=1e-3)
+    assert gap < 2e-9
+
+
+def test_map_jvp_matches_finite_differences(pmap):
+    """The forward-mode JVP of P along a random direction equals the central finite
+    difference (step 1e-5 in the nondimensional chart) to 1e-6 relative."""
+    p, u = pmap
+    d = jax.random.normal(jax.random.PRNGKey(2), u.shape)
+    d = d / jnp.linalg.norm(d)
+    jv = jax.jit(lambda uu, dd: jax.jvp(p, (uu,), (dd,))[1])(u, d)
+    h = 1e-5
+    fd = (p(u + h * d) - p(u - h * d)) / (2 * h)
+    err = float(jnp.linalg.norm(jv - fd) / jnp.linalg.norm(jv))
+    print("relative JVP error", err)
+    assert err < 1e-6
+
+
+def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
+    """Newton-Krylov reaches |P(u) - u| < 1e-8 (nondimensional); the public map from the
+    orbit's state comes back to it (1e-8 in the chart, same period); the counts are
+    reported."""
+    print(
+        f"residual {float(orbit.residual):.2e}, Newton {int(orbit.newton_steps)}, JVPs "
+        f"{int(orbit.jvps)}, period {1e3 * float(orbit.period):.4f} ms, displacement "
+        f"{1e6 * np.asarray(orbit.displacement)} um"
+    )
+    assert bool(orbit.converged) and float(orbit.residual) < 1e-8
+    assert int(orbit.newton_steps) >= 1 and int(orbit.jvps) >= int(orbit.newton_steps)
+    rev = F.return_map(model, orbit.state, n_steps=N_STEPS)
+    chart = orbit.chart
+    back = chart.coordinates(model, rev.state) - chart.coordinates(model, orbit.state)
+    assert float(jnp.linalg.norm(back)) < 1e-8
+    assert float(rev.period) == pytest.approx(float(orbit.period), rel=1e-10)
+    p, u = pmap
+    assert float(jnp.linalg.norm(p(u) - u)) < 1e-8
+
+
+def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, pmap):
+    """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
+    eigenvalues of the dense jax.jacfwd(P) at the fixed point to 1e-6."""
+    p, u = pmap
+    fl = F.floquet(model, orbit=orbit, n_steps=N_STEPS)
+    jac = jax.jit(jax.jacfwd(p))(u)
+    lam = np.linalg.eigvals(np.asarray(jac))
+    lam = lam[np.argsort(-np.abs(lam))]
+    got = np.asarray(fl.multipliers)
+    print("Arnoldi", np.round(got, 7))
+    print("dense  ", np.round(lam[:8], 7))
+    print("Ritz residuals", np.asarray(fl.ritz_residuals))
+    assert got.shape == (6,)
+    for g in got:
+        assert np.min(np.abs(lam[:8] - g)) < 1e-6
+    for w in lam[:6]:
+        assert np.min(np.abs(got - w)) < 1e-6
+    assert float(fl.spectral_radius) == pytest.approx(np.abs(lam[0]), abs=1e-6)
+
+
+def test_bad_input(model):
+    m = F.flick_swimmer(
+        **SMALL,
+        hook_stiffness=F.WindingStiffness(unwound=3.6e-26, wound=2.2e-25, t_wind=0.0, tau=1e-3),
+    )
+    with pytest.raises(ValueError, match="ConstantStiffness"):
+        F.return_map(m, F.initial_state(m))
+    with pytest.raises(ValueError, match="n_steps"):
+        F.return_map(model, F.initial_state(model), n_steps=2)
+    with pytest.raises(ValueError, match="tol"):
+        F.periodic_orbit(model, tol=-1.0)
+    with pytest.raises(ValueError, match=r"k_range\[1\]"):
+        F.critical_kh(model, k_range=(0.5, 0.4))
+    with pytest.raises(ValueError, match="k_h"):
+        F.with_k_h(model, -1.0)
