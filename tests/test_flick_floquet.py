@@ -36,10 +36,18 @@ def orbit(model):
 
 @pytest.fixture(scope="module")
 def pmap(model, orbit):
-    """P in the orbit's chart (jitted) and its fixed point u*."""
+    """P in the orbit's chart and its fixed point u*."""
     chart = orbit.chart
-    p = jax.jit(lambda u: FQ._section_map(model, chart, u, N_STEPS)[0])
-    return p, chart.coordinates(model, orbit.state)
+    return (lambda u: FQ._map_coordinates(model, chart, u, N_STEPS)[0]), chart.coordinates(
+        model, orbit.state
+    )
+
+
+@pytest.fixture(scope="module")
+def jac(pmap):
+    """The dense dP/du at u* by jax.jacfwd."""
+    p, u = pmap
+    return jax.jit(jax.jacfwd(p))(u)
 
 
 def test_arnoldi_and_gmres_on_a_known_matrix():
@@ -111,15 +119,16 @@ def test_return_map_follows_simulate(model):
     assert gap < 2e-9
 
 
-def test_map_jvp_matches_finite_differences(pmap):
-    """The forward-mode JVP of P along a random direction equals the central finite
-    difference (step 1e-5 in the nondimensional chart) to 1e-6 relative."""
+def test_map_jvp_matches_finite_differences(pmap, jac):
+    """The forward-mode derivative of P (jax.jacfwd, a batch of JVPs) along a random
+    direction equals the central finite difference (step 1e-5 in the nondimensional chart)
+    to 1e-6 relative."""
     p, u = pmap
     d = jax.random.normal(jax.random.PRNGKey(2), u.shape)
     d = d / jnp.linalg.norm(d)
-    jv = jax.jit(lambda uu, dd: jax.jvp(p, (uu,), (dd,))[1])(u, d)
     h = 1e-5
     fd = (p(u + h * d) - p(u - h * d)) / (2 * h)
+    jv = jac @ d
     err = float(jnp.linalg.norm(jv - fd) / jnp.linalg.norm(jv))
     print("relative JVP error", err)
     assert err < 1e-6
@@ -145,12 +154,10 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     assert float(jnp.linalg.norm(p(u) - u)) < 1e-8
 
 
-def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, pmap):
+def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, jac):
     """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
     eigenvalues of the dense jax.jacfwd(P) at the fixed point to 1e-6."""
-    p, u = pmap
     fl = F.floquet(model, orbit=orbit, n_steps=N_STEPS)
-    jac = jax.jit(jax.jacfwd(p))(u)
     lam = np.linalg.eigvals(np.asarray(jac))
     lam = lam[np.argsort(-np.abs(lam))]
     got = np.asarray(fl.multipliers)
@@ -165,7 +172,7 @@ def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, pmap):
     assert float(fl.spectral_radius) == pytest.approx(np.abs(lam[0]), abs=1e-6)
 
 
-def test_bad_input(model):
+def test_bad_input(model, orbit):
     m = F.flick_swimmer(
         **SMALL,
         hook_stiffness=F.WindingStiffness(unwound=3.6e-26, wound=2.2e-25, t_wind=0.0, tau=1e-3),
@@ -178,5 +185,35 @@ def test_bad_input(model):
         F.periodic_orbit(model, tol=-1.0)
     with pytest.raises(ValueError, match=r"k_range\[1\]"):
         F.critical_kh(model, k_range=(0.5, 0.4))
+    with pytest.raises(ValueError, match="krylov_dim"):
+        F.floquet(model, orbit=orbit, krylov_dim=10_000)
     with pytest.raises(ValueError, match="k_h"):
         F.with_k_h(model, -1.0)
+
+
+#: a bracket of k_H** at the small resolution (the soft end unstable, the stiff end stable)
+K_RANGE = (0.3, 0.6)
+
+
+@pytest.fixture(scope="module")
+def critical(model):
+    return F.critical_kh(model, k_range=K_RANGE, n_steps=N_STEPS)
+
+
+@pytest.mark.validation
+def test_critical_kh_is_where_the_leading_multiplier_crosses(critical):
+    """k_H** by the Illinois iteration on max|multiplier| - 1: inside the bracket, the
+    residual below 1e-6, the leading multiplier outside the unit circle 5% below k_H** and
+    inside 5% above; the counts and the critical pair's angle are reported."""
+    r = critical
+    rho = lambda m: float(np.max(np.abs(np.asarray(m))))  # noqa: E731
+    print(
+        f"k_H** {float(r.k_h):.6f} after {int(r.iterations)} iterations ({int(r.analyses)} "
+        f"analyses, {int(r.jvps)} JVPs); |rho| below {rho(r.multipliers_below):.6f}, at "
+        f"{rho(r.multipliers):.6f}, above {rho(r.multipliers_above):.6f}; angle "
+        f"{float(r.angle):.4f} rad, frequency {float(r.frequency):.2f} Hz, complex "
+        f"{bool(r.complex_pair)}, multipliers {np.round(np.asarray(r.multipliers), 5)}"
+    )
+    assert K_RANGE[0] < float(r.k_h) < K_RANGE[1]
+    assert abs(float(r.residual)) < 1e-6
+    assert rho(r.multipliers_below) > 1.0 > rho(r.multipliers_above)

@@ -314,7 +314,9 @@ class PeriodicOrbit(eqx.Module):
 
 
 @eqx.filter_jit
-def _orbit_jit(model, chart, u0, n_steps, tol, max_newton, krylov_dim, gmres_rtol):
+def _orbit_jit(model, chart, u0, r0, n_steps, tol, max_newton, krylov_dim, gmres_rtol):
+    """Newton-Krylov from u0 with residual r0 = P(u0) - u0: (u, |r|, steps, JVPs)."""
+
     def pmap(u):
         return _section_map(model, chart, u, n_steps)[0]
 
@@ -328,16 +330,18 @@ def _orbit_jit(model, chart, u0, n_steps, tol, max_newton, krylov_dim, gmres_rto
         r = pmap(u) - u
         return dict(u=u, r=r, res=jnp.linalg.norm(r), it=c["it"] + 1, jvps=c["jvps"] + k)
 
-    r0 = pmap(u0) - u0
     c = jax.lax.while_loop(
         cond,
         body,
         dict(u=u0, r=r0, res=jnp.linalg.norm(r0), it=jnp.asarray(0), jvps=jnp.asarray(0)),
     )
-    v = chart.state(model, c["u"])
-    states, times = _flow(model, v, _TWO_PI, n_steps)
-    _, qb, _, _, _ = unpack(model, states[-1])
-    return v, c["res"], c["it"], c["jvps"], times[-1], states[-1, :3] * 1e-6, qb
+    return c["u"], c["res"], c["it"], c["jvps"]
+
+
+def _map_coordinates(model, chart, u, n_steps):
+    """(P(u), flat end state, period) by the compiled revolution shared with `return_map`."""
+    states, times = _flow_jit(model, chart.state(model, u), jnp.asarray(_TWO_PI), int(n_steps))
+    return chart.coordinates(model, states[-1]), states[-1], times[-1]
 
 
 def _carry_to_section(model, v, n_steps):
@@ -396,26 +400,32 @@ def periodic_orbit(
     else:
         v = jnp.asarray(guess, float)
     if not float(v[7]) >= 0.0:
-        raise ValueError(f"guess has motor angle psi = {float(v[7])!r}; need psi >= 0")
+        raise ValueError(
+            f"motor angle psi = {float(v[7])!r} at the start (guess or warm-up end) is "
+            "invalid: need psi >= 0, a motor turning forward"
+        )
     v = _carry_to_section(model, v, n_steps)
     chart = shape_chart(model, v)
-    kdim = min(int(krylov_dim), chart.size)
-    out = _orbit_jit(
-        model,
-        chart,
-        chart.coordinates(model, v),
-        int(n_steps),
-        float(tol),
-        int(max_newton),
-        kdim,
-        float(gmres_rtol),
-    )
-    v_star, res, it, jvps, period, disp, rot = out
+    u0 = chart.coordinates(model, v)
+    p0, _, period = _map_coordinates(model, chart, u0, n_steps)
     if not float(period) > 0.0:
         raise ValueError(
             f"the motor does not turn forward (period {float(period):.3e} s): the section "
             "needs psi_dot > 0"
         )
+    u, res, it, jvps = _orbit_jit(
+        model,
+        chart,
+        u0,
+        p0 - u0,
+        int(n_steps),
+        float(tol),
+        int(max_newton),
+        min(int(krylov_dim), chart.size),
+        float(gmres_rtol),
+    )
+    v_star = chart.state(model, u)
+    _, v_end, period = _map_coordinates(model, chart, u, n_steps)
     converged = bool(res <= tol)
     if throw and not converged:
         raise RuntimeError(
@@ -432,8 +442,8 @@ def periodic_orbit(
         maps=it + 2,
         converged=jnp.asarray(converged),
         period=period,
-        displacement=disp,
-        rotation=rot,
+        displacement=v_end[:3] * 1e-6,
+        rotation=unpack(model, v_end)[1],
         k_h=model.k_h(0.0),
     )
 
