@@ -172,7 +172,7 @@ def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, jac):
     assert float(fl.spectral_radius) == pytest.approx(np.abs(lam[0]), abs=1e-6)
 
 
-def test_bad_input(model, orbit):
+def test_bad_input(model):
     m = F.flick_swimmer(
         **SMALL,
         hook_stiffness=F.WindingStiffness(unwound=3.6e-26, wound=2.2e-25, t_wind=0.0, tau=1e-3),
@@ -186,7 +186,7 @@ def test_bad_input(model, orbit):
     with pytest.raises(ValueError, match=r"k_range\[1\]"):
         F.critical_kh(model, k_range=(0.5, 0.4))
     with pytest.raises(ValueError, match="krylov_dim"):
-        F.floquet(model, orbit=orbit, krylov_dim=10_000)
+        F.floquet(model, krylov_dim=10_000)
     with pytest.raises(ValueError, match="k_h"):
         F.with_k_h(model, -1.0)
 

@@ -321,20 +321,21 @@ def _orbit_jit(model, chart, u0, r0, n_steps, tol, max_newton, krylov_dim, gmres
         return _section_map(model, chart, u, n_steps)[0]
 
     def cond(c):
-        return (c["res"] > tol) & (c["it"] < max_newton) & jnp.isfinite(c["res"])
+        # stop at tol, at max_newton, or when a step no longer reduces the residual
+        going = (c["res"] > tol) & (c["it"] < max_newton) & (c["res"] < 0.9 * c["prev"])
+        return going & jnp.isfinite(c["res"])
 
     def body(c):
         u, r = c["u"], c["r"]
         du, k, _ = _gmres(lambda d: jax.jvp(pmap, (u,), (d,))[1] - d, -r, krylov_dim, gmres_rtol)
         u = u + du
         r = pmap(u) - u
-        return dict(u=u, r=r, res=jnp.linalg.norm(r), it=c["it"] + 1, jvps=c["jvps"] + k)
+        res = jnp.linalg.norm(r)
+        return dict(u=u, r=r, res=res, prev=c["res"], it=c["it"] + 1, jvps=c["jvps"] + k)
 
-    c = jax.lax.while_loop(
-        cond,
-        body,
-        dict(u=u0, r=r0, res=jnp.linalg.norm(r0), it=jnp.asarray(0), jvps=jnp.asarray(0)),
-    )
+    res0 = jnp.linalg.norm(r0)
+    c0 = dict(u=u0, r=r0, res=res0, prev=jnp.inf, it=jnp.asarray(0), jvps=jnp.asarray(0))
+    c = jax.lax.while_loop(cond, body, c0)
     return c["u"], c["res"], c["it"], c["jvps"]
 
 
@@ -511,14 +512,15 @@ def floquet(
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
     _check_int("n_multipliers", n_multipliers, 1)
+    _check_int("krylov_dim", krylov_dim, n_multipliers + 1)
+    size = 6 * (model.n_nodes - 1)
+    if krylov_dim > size:
+        raise ValueError(
+            f"krylov_dim = {krylov_dim} is invalid: at most the {size} shape coordinates"
+        )
     if orbit is None:
         orbit = periodic_orbit(model, n_steps=n_steps, **orbit_kwargs)
     chart = orbit.chart
-    _check_int("krylov_dim", krylov_dim, n_multipliers + 1)
-    if krylov_dim > chart.size:
-        raise ValueError(
-            f"krylov_dim = {krylov_dim} is invalid: at most the {chart.size} shape coordinates"
-        )
     start = jax.random.normal(jax.random.PRNGKey(int(seed)), (chart.size,))
     lam, resid, modes, k = _arnoldi_jit(
         model, chart, orbit.state, int(n_steps), int(krylov_dim), start
