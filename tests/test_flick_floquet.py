@@ -44,10 +44,13 @@ def pmap(model, orbit):
 
 
 @pytest.fixture(scope="module")
-def jac(pmap):
-    """The dense dP/du at u* by jax.jacfwd."""
-    p, u = pmap
-    return jax.jit(jax.jacfwd(p))(u)
+def jac(model, orbit, pmap):
+    """The dense dP/du at u*, column by column: the JVPs of unit vectors (what jax.jacfwd
+    batches), through the same compiled revolution (a batched one would compile again)."""
+    _, u = pmap
+    chart = orbit.chart
+    cols = [FQ._map_jvp(model, chart, u, e, N_STEPS)[1] for e in jnp.eye(u.size)]
+    return jnp.stack(cols, 1)
 
 
 def test_arnoldi_and_gmres_on_a_known_matrix():
@@ -120,9 +123,9 @@ def test_return_map_follows_simulate(model):
 
 
 def test_map_jvp_matches_finite_differences(pmap, jac):
-    """The forward-mode derivative of P (jax.jacfwd, a batch of JVPs) along a random
-    direction equals the central finite difference (step 1e-5 in the nondimensional chart)
-    to 1e-6 relative."""
+    """The forward-mode derivative of P (the dense JVP matrix) along a random direction
+    equals the central finite difference (step 1e-5 in the nondimensional chart) to 1e-6
+    relative."""
     p, u = pmap
     d = jax.random.normal(jax.random.PRNGKey(2), u.shape)
     d = d / jnp.linalg.norm(d)
@@ -156,7 +159,7 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
 
 def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, jac):
     """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
-    eigenvalues of the dense jax.jacfwd(P) at the fixed point to 1e-6."""
+    eigenvalues of the dense forward-mode dP/du at the fixed point to 1e-6."""
     fl = F.floquet(model, orbit=orbit, n_steps=N_STEPS)
     lam = np.linalg.eigvals(np.asarray(jac))
     lam = lam[np.argsort(-np.abs(lam))]

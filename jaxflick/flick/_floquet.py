@@ -40,7 +40,10 @@ of the Hessenberg matrix of an Arnoldi iteration (classical Gram-Schmidt twice) 
 u*; the leading ones converge first since most multipliers of the stiff elastic modes are ~0.
 GMRES is written on the same Arnoldi process, with the least-squares residual checked at every
 step, so it stops at the first JVP that reaches the tolerance (lineax's GMRES runs whole
-restart cycles plus a residual product; here one JVP is a whole revolution). **Onset**
+restart cycles plus a residual product; here one JVP is a whole revolution). Newton, GMRES
+and Arnoldi are host loops around ONE compiled JVP of P (and the compiled revolution of
+`return_map`): compiling the revolution's JVP dominates the first call, and a loop compiled
+around it would compile it again for every solver. **Onset**
 (`critical_kh`): k_H** is the root of max|multiplier|(k_H) - 1 by the Illinois (safeguarded
 secant) iteration inside a bracket, each evaluation continuing the orbit from the nearest
 one. References: docs/references.md, "Coupled model, its stability" (Sanchez et al. 2004,
@@ -57,7 +60,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ..geometry import qconj, qmul, qnormalize
+from ..geometry import qconj, qmul, qnormalize, qrotate
 from ..rod import ros2_solve
 from ._dynamics import _derivs, _mats_of, _project, _rhs, pack, simulate, unpack
 from ._model import FlickSwimmer
@@ -82,7 +85,16 @@ _TWO_PI = 2.0 * np.pi
 _NO_CONTROL = 1e300
 
 
+def _f64(x):
+    """A strongly typed float64 scalar (a weakly typed Python float would retrace the jit)."""
+    return jnp.asarray(x, dtype=jnp.float64)
+
+
 # ------------------------------------------------------------------------------ the map
+#: the elastic Jacobian of the ROS2 W-matrix (`simulate`'s `jacobian`)
+_JACOBIAN = "coloured"
+
+
 def _system(model):
     """(fun, derivs, aux, project) of `ros2_solve` for w = (v, t) with psi as the variable."""
     t0 = jnp.asarray(0.0)  # constant EI: the right-hand side does not depend on t
@@ -96,7 +108,7 @@ def _system(model):
 
     def derivs(s, w, mats):
         del s
-        f, _, jm = _derivs(model, t0, w[:-1], mats, "coloured")
+        f, _, jm = _derivs(model, t0, w[:-1], mats, _JACOBIAN)
         g = extend(f)
         # d(f_ext / psi_dot)/dv = (J_ext - g (d psi_dot/dv)^T) / psi_dot; t is not an input
         j_ext = jnp.concatenate([jm, jnp.zeros((1, jm.shape[1]))])
@@ -142,9 +154,6 @@ def _flow(model, v0, psi1, n_steps):
     return ws[:, :-1], ws[:, -1]
 
 
-_flow_jit = eqx.filter_jit(_flow)
-
-
 class Revolution(NamedTuple):
     """One revolution from `return_map`: `state` (n_state,) the flat state at psi + 2 pi (pose
     carried on), `period` (s), `states` (n_steps, n_state) at the ends of the psi steps and
@@ -182,8 +191,24 @@ def return_map(model: FlickSwimmer, v, *, n_steps: int = 32) -> Revolution:
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
     v = jnp.asarray(v, float)
-    states, times = _flow_jit(model, v, v[7] + _TWO_PI, int(n_steps))
+    _, states, times = _carry(model, v, v[7] + _TWO_PI, n_steps)
     return Revolution(states[-1], times[-1], states, times)
+
+
+def _carry(model, v, psi1, n_steps):
+    """Flat state v carried from its psi to psi1 (> psi) by the compiled revolution, its pose
+    composed on afterwards (the shape dynamics do not depend on it). Returns (shape
+    coordinates at psi1 in the chart of v, states (n_steps, n_state), times (n_steps,))."""
+    chart = shape_chart(model, v)
+    u = chart.coordinates(model, v)
+    (p, (states, times)), _ = _revolution_jvp(
+        model, chart, u, jnp.zeros_like(u), _f64(v[7]), _f64(psi1), int(n_steps)
+    )
+    xo, qb = v[:3], unpack(model, v)[1]
+    n = states.shape[0]
+    pos = xo + qrotate(jnp.broadcast_to(qb, (n, 4)), states[:, :3])
+    quat = qmul(jnp.broadcast_to(qb, (n, 4)), states[:, 3:7])
+    return p, states.at[:, :3].set(pos).at[:, 3:7].set(quat), times
 
 
 # ------------------------------------------------------------------------------ the chart
@@ -230,61 +255,77 @@ def shape_chart(model: FlickSwimmer, v) -> ShapeChart:
     return ShapeChart(p, jnp.sum(model.rod.ds[: model.n_hook]))
 
 
-def _section_map(model, chart, u, n_steps):
-    """P(u) (6N,) in the chart, and the flat end state and period."""
-    states, times = _flow(model, chart.state(model, u), _TWO_PI, n_steps)
-    return chart.coordinates(model, states[-1]), (states[-1], times[-1])
+def _revolution(model, chart, u, psi0, psi1, n_steps):
+    """Shape u (chart coordinates) at motor angle psi0, pose at the origin, carried to psi1:
+    (coordinates at psi1, (states (n_steps, n_state), times (n_steps,)))."""
+    states, times = _flow(model, chart.state(model, u, psi0), psi1, n_steps)
+    return chart.coordinates(model, states[-1]), (states, times)
 
 
-# ------------------------------------------------------------------------------ Krylov
-def _arnoldi(matvec, v0, m, stop=None):
-    """`m` steps of Arnoldi on `matvec` from v0, classical Gram-Schmidt applied twice (CGS2).
-
-    Stops early at breakdown (an invariant subspace: |w| <= 1e-13 |A q_j|) or when `stop(h,
-    j)` is true after column j. **Returns:** (q (m+1, n) orthonormal rows, h (m+1, m) upper
-    Hessenberg with A q[:k]^T = q[:k+1]^T h[:k+1, :k], k the steps taken, zero beyond).
-    """
-    n = v0.shape[0]
-    q = jnp.zeros((m + 1, n)).at[0].set(v0 / jnp.linalg.norm(v0))
-    h = jnp.zeros((m + 1, m))
-    rows = jnp.arange(m + 1)
-
-    def body(c):
-        q, h, j, _ = c
-        w = matvec(q[j])
-        w_norm = jnp.linalg.norm(w)
-        for _ in range(2):  # CGS2: the second pass restores orthogonality to round-off
-            cj = jnp.where(rows <= j, q @ w, 0.0)
-            w = w - cj @ q
-            h = h.at[:, j].add(cj)
-        beta = jnp.linalg.norm(w)
-        h = h.at[j + 1, j].set(beta)
-        q = q.at[j + 1].set(w / jnp.where(beta > 0, beta, 1.0))
-        done = beta <= 1e-13 * w_norm
-        if stop is not None:
-            done = done | stop(h, j)
-        return q, h, j + 1, done
-
-    q, h, k, _ = jax.lax.while_loop(
-        lambda c: (c[2] < m) & ~c[3], body, (q, h, jnp.asarray(0), jnp.asarray(False))
+def _revolution_jvp_impl(model, chart, u, du, psi0, psi1, n_steps):
+    """((coordinates at psi1, (states, times)), their tangent along du) of `_revolution`."""
+    p, dp, aux = jax.jvp(
+        lambda x: _revolution(model, chart, x, psi0, psi1, n_steps), (u,), (du,), has_aux=True
     )
-    return q, h, k
+    return (p, aux), dp
+
+
+#: the ONE compiled revolution (with its tangent; a zero tangent for the map alone), shared
+#: by `return_map`, the carry to the section, Newton-Krylov and Arnoldi
+_revolution_jvp = jax.jit(_revolution_jvp_impl, static_argnames=("n_steps",))
+
+
+def _map_jvp(model, chart, u, du, n_steps):
+    """(P(u), DP(u) du) with the section psi = 0 -> 2 pi."""
+    (p, _), dp = _revolution_jvp(model, chart, u, du, _f64(0.0), _f64(_TWO_PI), n_steps)
+    return p, dp
+
+
+def _arnoldi(matvec, v0, m, stop=None):
+    """Up to `m` steps of Arnoldi on `matvec` from v0, classical Gram-Schmidt twice (CGS2).
+
+    A host loop (NumPy) around `matvec`, so one compiled JVP of P serves every Krylov
+    iteration. Stops early at breakdown (an invariant subspace: |w| <= 1e-13 |A q_j|) or when
+    `stop(h, j)` is true after column j. **Returns:** (q (k+1, n) orthonormal rows, h (k+1, k)
+    upper Hessenberg with A q[:k]^T = q^T h, k the steps taken (= matvecs), breakdown).
+    """
+    v0 = np.asarray(v0, float)
+    q = np.zeros((m + 1, v0.size))
+    h = np.zeros((m + 1, m))
+    q[0] = v0 / np.linalg.norm(v0)
+    for j in range(m):
+        w = np.asarray(matvec(q[j]), float)
+        w_norm = np.linalg.norm(w)
+        for _ in range(2):  # CGS2: the second pass restores orthogonality to round-off
+            c = q[: j + 1] @ w
+            w = w - c @ q[: j + 1]
+            h[: j + 1, j] += c
+        beta = np.linalg.norm(w)
+        h[j + 1, j] = beta
+        if beta <= 1e-13 * w_norm:
+            return q[: j + 1], h[: j + 1, : j + 1], j + 1, True
+        q[j + 1] = w / beta
+        if stop is not None and stop(h[: j + 2, : j + 1], j):
+            return q[: j + 2], h[: j + 2, : j + 1], j + 1, False
+    return q, h, m, False
 
 
 def _gmres(matvec, b, m, rtol):
-    """min |b - A x| over the Krylov space of A and b (x0 = 0, no restart), stopping at the
-    first step whose least-squares residual is <= rtol |b|. **Returns:** (x, matvecs,
-    relative residual)."""
-    beta = jnp.linalg.norm(b)
-    e1 = jnp.zeros(m + 1).at[0].set(beta)
+    """min |b - A x| over the Krylov space of A and b (x0 = 0, no restart, at most m steps),
+    stopping at the first step whose least-squares residual is <= rtol |b|. **Returns:**
+    (x, matvecs, relative residual)."""
+    b = np.asarray(b, float)
+    beta = np.linalg.norm(b)
 
-    def lsq(h):  # columns beyond the steps taken are zero: lstsq gives them zero weight
-        y = jnp.linalg.lstsq(h, e1)[0]
-        return y, jnp.linalg.norm(e1 - h @ y)
+    def lsq(h):
+        e1 = np.zeros(h.shape[0])
+        e1[0] = beta
+        y = np.linalg.lstsq(h, e1, rcond=None)[0]
+        return y, np.linalg.norm(e1 - h @ y)
 
-    q, h, k = _arnoldi(matvec, b, m, lambda h, j: lsq(h)[1] <= rtol * beta)
+    q, h, k, _ = _arnoldi(matvec, b, m, lambda h, j: lsq(h)[1] <= rtol * beta)
     y, res = lsq(h)
-    return q[:m].T @ y, k, res / beta
+    return q[: y.size].T @ y, k, res / beta
 
 
 # ------------------------------------------------------------------------------ the orbit
@@ -313,36 +354,31 @@ class PeriodicOrbit(eqx.Module):
     k_h: jnp.ndarray
 
 
-@eqx.filter_jit
-def _orbit_jit(model, chart, u0, r0, n_steps, tol, max_newton, krylov_dim, gmres_rtol):
-    """Newton-Krylov from u0 with residual r0 = P(u0) - u0: (u, |r|, steps, JVPs)."""
+def _newton_krylov(model, chart, u, r, n_steps, tol, max_newton, krylov_dim, gmres_rtol):
+    """Inexact Newton from u with residual r = P(u) - u. Returns (u, |r|, steps, JVPs, maps).
 
-    def pmap(u):
-        return _section_map(model, chart, u, n_steps)[0]
+    Stops at tol, at max_newton, or when a step no longer reduces the residual (0.9x)."""
+    res, prev = float(np.linalg.norm(r)), np.inf
+    it = jvps = maps = 0
+    while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
 
-    def cond(c):
-        # stop at tol, at max_newton, or when a step no longer reduces the residual
-        going = (c["res"] > tol) & (c["it"] < max_newton) & (c["res"] < 0.9 * c["prev"])
-        return going & jnp.isfinite(c["res"])
+        def matvec(d, u=u):
+            return _map_jvp(model, chart, u, jnp.asarray(d), n_steps)[1] - d
 
-    def body(c):
-        u, r = c["u"], c["r"]
-        du, k, _ = _gmres(lambda d: jax.jvp(pmap, (u,), (d,))[1] - d, -r, krylov_dim, gmres_rtol)
-        u = u + du
-        r = pmap(u) - u
-        res = jnp.linalg.norm(r)
-        return dict(u=u, r=r, res=res, prev=c["res"], it=c["it"] + 1, jvps=c["jvps"] + k)
-
-    res0 = jnp.linalg.norm(r0)
-    c0 = dict(u=u0, r=r0, res=res0, prev=jnp.inf, it=jnp.asarray(0), jvps=jnp.asarray(0))
-    c = jax.lax.while_loop(cond, body, c0)
-    return c["u"], c["res"], c["it"], c["jvps"]
+        du, k, _ = _gmres(matvec, -r, krylov_dim, gmres_rtol)
+        u = u + jnp.asarray(du)
+        r = _map_coordinates(model, chart, u, n_steps)[0] - u
+        prev, res = res, float(jnp.linalg.norm(r))
+        it, jvps, maps = it + 1, jvps + k, maps + 1
+    return u, res, it, jvps, maps
 
 
 def _map_coordinates(model, chart, u, n_steps):
-    """(P(u), flat end state, period) by the compiled revolution shared with `return_map`."""
-    states, times = _flow_jit(model, chart.state(model, u), jnp.asarray(_TWO_PI), int(n_steps))
-    return chart.coordinates(model, states[-1]), states[-1], times[-1]
+    """(P(u), flat end state, period) by the compiled revolution."""
+    (p, (states, times)), _ = _revolution_jvp(
+        model, chart, u, jnp.zeros_like(u), _f64(0.0), _f64(_TWO_PI), int(n_steps)
+    )
+    return p, states[-1], times[-1]
 
 
 def _carry_to_section(model, v, n_steps):
@@ -351,8 +387,7 @@ def _carry_to_section(model, v, n_steps):
     gap = (-psi) % _TWO_PI
     if gap < 1e-9 or _TWO_PI - gap < 1e-9:
         return v
-    states, _ = _flow_jit(model, v, jnp.asarray(psi + gap), int(n_steps))
-    return states[-1]
+    return _carry(model, v, psi + gap, n_steps)[1][-1]
 
 
 def periodic_orbit(
@@ -414,7 +449,7 @@ def periodic_orbit(
             f"the motor does not turn forward (period {float(period):.3e} s): the section "
             "needs psi_dot > 0"
         )
-    u, res, it, jvps = _orbit_jit(
+    u, res, it, jvps, maps = _newton_krylov(
         model,
         chart,
         u0,
@@ -437,10 +472,10 @@ def periodic_orbit(
     return PeriodicOrbit(
         state=v_star,
         chart=shape_chart(model, v_star),
-        residual=res,
-        newton_steps=it,
-        jvps=jvps,
-        maps=it + 2,
+        residual=jnp.asarray(res),
+        newton_steps=jnp.asarray(it),
+        jvps=jnp.asarray(jvps),
+        maps=jnp.asarray(maps + 2),
         converged=jnp.asarray(converged),
         period=period,
         displacement=v_end[:3] * 1e-6,
@@ -471,20 +506,21 @@ class FloquetResult(eqx.Module):
     k_h: jnp.ndarray
 
 
-@eqx.filter_jit
-def _arnoldi_jit(model, chart, v_star, n_steps, krylov_dim, start):
+def _ritz(model, chart, v_star, n_steps, krylov_dim, start):
+    """Arnoldi on JVPs of P at the orbit: (Ritz values, residual bounds, vectors, steps),
+    largest modulus first."""
     u_star = chart.coordinates(model, v_star)
 
     def matvec(d):
-        return jax.jvp(lambda u: _section_map(model, chart, u, n_steps)[0], (u_star,), (d,))[1]
+        return _map_jvp(model, chart, u_star, jnp.asarray(d), n_steps)[1]
 
-    q, h, k = _arnoldi(matvec, start, krylov_dim)
-    m = krylov_dim
-    lam, y = jnp.linalg.eig(h[:m, :m])
-    order = jnp.argsort(-jnp.abs(lam))
+    q, h, k, breakdown = _arnoldi(matvec, start, krylov_dim)
+    lam, y = np.linalg.eig(h[:k, :k])
+    order = np.argsort(-np.abs(lam))
     lam, y = lam[order], y[:, order]
-    resid = jnp.abs(h[m, m - 1]) * jnp.abs(y[m - 1])
-    return lam, resid, (q[:m].T.astype(y.dtype) @ y).T, k
+    # |DP x - lam x| = |h_{k+1,k}| |y_k| for the unit Ritz vector x (0 at breakdown: exact)
+    resid = (0.0 if breakdown else abs(h[k, k - 1])) * np.abs(y[k - 1])
+    return lam, resid, (q[:k].T @ y).T, k
 
 
 def floquet(
@@ -521,19 +557,22 @@ def floquet(
     if orbit is None:
         orbit = periodic_orbit(model, n_steps=n_steps, **orbit_kwargs)
     chart = orbit.chart
-    start = jax.random.normal(jax.random.PRNGKey(int(seed)), (chart.size,))
-    lam, resid, modes, k = _arnoldi_jit(
-        model, chart, orbit.state, int(n_steps), int(krylov_dim), start
-    )
+    start = np.random.default_rng(int(seed)).standard_normal(chart.size)
+    lam, resid, modes, k = _ritz(model, chart, orbit.state, int(n_steps), int(krylov_dim), start)
     k_out = int(n_multipliers)
+    # at breakdown (the Krylov space invariant) the missing multipliers are 0 to round-off
+    pad = max(0, k_out - lam.size)
+    lam = np.concatenate([lam, np.zeros(pad)])
+    resid = np.concatenate([resid, np.zeros(pad)])
+    modes = np.concatenate([modes, np.zeros((pad, chart.size))])
     return FloquetResult(
         orbit=orbit,
-        multipliers=lam[:k_out],
-        spectral_radius=jnp.abs(lam[0]),
-        ritz_residuals=resid[:k_out],
-        modes=modes[:k_out],
-        angle=jnp.abs(jnp.angle(lam[0])),
-        krylov_steps=k,
+        multipliers=jnp.asarray(lam[:k_out]),
+        spectral_radius=jnp.asarray(np.abs(lam[0])),
+        ritz_residuals=jnp.asarray(resid[:k_out]),
+        modes=jnp.asarray(modes[:k_out]),
+        angle=jnp.asarray(np.abs(np.angle(lam[0]))),
+        krylov_steps=jnp.asarray(k),
         k_h=orbit.k_h,
     )
 
