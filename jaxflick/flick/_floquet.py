@@ -62,7 +62,7 @@ import numpy as np
 from .._validate import check_range
 from ..geometry import qconj, qmul, qnormalize, qrotate
 from ..rod import ros2_solve
-from ._dynamics import _derivs, _mats_of, _project, _rhs, pack, simulate, unpack
+from ._dynamics import _derivs, _mats_of, _project, _rhs, initial_state, pack, simulate, unpack
 from ._model import FlickSwimmer
 from ._stiffness import ConstantStiffness
 
@@ -204,6 +204,7 @@ def _carry(model, v, psi1, n_steps):
     (p, (states, times)), _ = _revolution_jvp(
         model, chart, u, jnp.zeros_like(u), _f64(v[7]), _f64(psi1), int(n_steps)
     )
+    _check_forward(times)
     xo, qb = v[:3], unpack(model, v)[1]
     n = states.shape[0]
     pos = xo + qrotate(jnp.broadcast_to(qb, (n, 4)), states[:, :3])
@@ -378,7 +379,19 @@ def _map_coordinates(model, chart, u, n_steps):
     (p, (states, times)), _ = _revolution_jvp(
         model, chart, u, jnp.zeros_like(u), _f64(0.0), _f64(_TWO_PI), int(n_steps)
     )
+    _check_forward(times)
     return p, states[-1], times[-1]
+
+
+def _check_forward(times):
+    """The time must grow along the revolution (psi_dot > 0 at every step end)."""
+    dt = np.diff(np.concatenate([[0.0], np.asarray(times)]))
+    if not np.all(dt > 0):
+        raise ValueError(
+            f"psi_dot changed sign during the revolution (time steps {dt.min():.2e} s): the "
+            "motor must drive forward and the start state must be free of fast transients "
+            "(a longer warmup, a guess closer to the orbit)"
+        )
 
 
 def _carry_to_section(model, v, n_steps):
@@ -406,14 +419,15 @@ def periodic_orbit(
     """The relative periodic orbit of a forward run: the fixed point of the return map P.
 
     Inexact Newton on P(u) - u = 0 in the shape coordinates of `ShapeChart`, each linear
-    step by GMRES on JVPs of P (module doc), from `guess` or from a `simulate` run of
-    `warmup` from `initial_state(model, tilt)`, carried on to the next section.
+    step by GMRES on JVPs of P (module doc), from a `simulate` run of `warmup` from `guess`
+    (or `initial_state(model, tilt)`), carried on to the next section.
 
     **Arguments:**
     - `model`: the swimmer (`ConstantStiffness` hook; motor driving forward).
-    - `guess`: flat state to start from (e.g. a neighbouring k_H's `PeriodicOrbit.state`);
-      carried to the next section if it is not on one.
-    - `warmup` (s, > 0), `tilt` (rad): the start-up run when `guess` is None.
+    - `guess`: flat state to start from (e.g. a neighbouring k_H's `PeriodicOrbit.state`;
+      default `initial_state(model, tilt)`), run for `warmup` (s, > 0) by `simulate` and
+      carried on to the next section.
+    - `tilt` (rad): the initial hook deflection when `guess` is None.
     - `n_steps`: ROS2 steps per revolution (static int >= 4).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
     - `max_newton` (>= 1), `krylov_dim` (most GMRES steps per Newton step, >= 2),
@@ -421,8 +435,8 @@ def periodic_orbit(
     - `throw`: raise when Newton does not reach `tol` (else see `converged`).
 
     **Returns:** `PeriodicOrbit`.
-    **Raises:** `ValueError` for bad arguments or a motor that does not turn forward;
-    `RuntimeError` when Newton fails and `throw`.
+    **Raises:** `ValueError` for bad arguments, or where psi_dot changes sign (a motor that
+    does not drive forward); `RuntimeError` when Newton fails and `throw`.
     """
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
@@ -430,11 +444,11 @@ def periodic_orbit(
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
     check_range("gmres_rtol", gmres_rtol, high=1.0, high_inclusive=False)
-    if guess is None:
-        check_range("warmup", warmup, high=1.0, unit="s")
-        v = jnp.asarray(simulate(model, np.array([0.0, float(warmup)]), tilt=tilt).ys[-1])
-    else:
-        v = jnp.asarray(guess, float)
+    check_range("warmup", warmup, high=1.0, unit="s")
+    # the warm-up relaxes the fast modes (the hook's twist, stretching) that a fixed step in
+    # psi cannot follow: e.g. a neighbouring k_H's orbit carries the other k_H's twist
+    v0 = initial_state(model, tilt) if guess is None else jnp.asarray(guess, float)
+    v = jnp.asarray(simulate(model, np.array([0.0, float(warmup)]), state0=v0).ys[-1])
     if not float(v[7]) >= 0.0:
         raise ValueError(
             f"motor angle psi = {float(v[7])!r} at the start (guess or warm-up end) is "
@@ -444,11 +458,6 @@ def periodic_orbit(
     chart = shape_chart(model, v)
     u0 = chart.coordinates(model, v)
     p0, _, period = _map_coordinates(model, chart, u0, n_steps)
-    if not float(period) > 0.0:
-        raise ValueError(
-            f"the motor does not turn forward (period {float(period):.3e} s): the section "
-            "needs psi_dot > 0"
-        )
     u, res, it, jvps, maps = _newton_krylov(
         model,
         chart,
@@ -632,8 +641,7 @@ def critical_kh(
     The root of g(k_H) = max|multiplier|(k_H) - 1 of `floquet`, inside `k_range` (the soft
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
     position with the retained end's value halved when it is kept twice: superlinear and
-    never leaves the bracket). Each analysis starts its orbit from that of the nearest k_H
-    already analysed; the multipliers on both sides come from two more analyses.
+    never leaves the bracket); the multipliers on both sides come from two more analyses.
 
     **Arguments:** `model` (template: its hook EI is replaced, `with_k_h`); `k_range` (lo,
     hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
@@ -654,16 +662,16 @@ def critical_kh(
     done = {}  # k -> FloquetResult
 
     def analyse(k):
-        guess = None
-        if done:
-            near = min(done, key=lambda kk: abs(np.log(kk / k)))
-            guess = done[near].orbit.state
+        # each k_H from its own start (`periodic_orbit`'s warm-up from `initial_state`): the
+        # orbit of another k_H carries another static hook twist, whose relaxation (the hook
+        # base spinning against the hook's twist spring) takes the warm-up thousands of steps
+        m = with_k_h(model, k)
         fl = floquet(
-            with_k_h(model, k),
+            m,
             n_multipliers=n_multipliers,
             krylov_dim=krylov_dim,
             n_steps=n_steps,
-            orbit=periodic_orbit(with_k_h(model, k), guess=guess, n_steps=n_steps, **orbit_kwargs),
+            orbit=periodic_orbit(m, n_steps=n_steps, **orbit_kwargs),
         )
         done[k] = fl
         return float(fl.spectral_radius) - 1.0
