@@ -1,11 +1,12 @@
 """Tests of the coupled swimmer's Floquet analysis (`jaxflick.flick` return map, periodic
 orbit, multipliers, k_H**), at a small resolution (hook 6, flagellum 6, body 60).
 
-Fast: the Krylov helpers against dense linear algebra, the shape chart, the return map
-against `simulate`, its JVP against finite differences, the fixed point (P(x*) = x*), the
-Arnoldi multipliers against the eigenvalues of the dense `jax.jacfwd(P)`, bad input.
-Validation: k_H** by root finding, with the leading multiplier inside the unit circle above
-it and outside below.
+Fast: the Krylov helpers against dense linear algebra, bad input. Validation (they share
+one compiled revolution with its tangent, whose compilation takes ~2-3 min on 2 cores): the
+shape chart, the return map against `simulate`, its JVP against finite differences, the
+fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues of the dense
+forward-mode dP/du, and k_H** by root finding with the leading multiplier inside the unit
+circle above it and outside below.
 """
 
 import jax
@@ -18,9 +19,9 @@ from jaxflick import flick as F
 from jaxflick.flick import _floquet as FQ
 
 SMALL = dict(n_hook=6, n_flagellum=6, n_body=60)
-#: hook stiffness of the fast tests (near the small resolution's onset, so the leading
-#: multipliers are not negligible) and ROS2 steps per revolution
-K_H = 0.5
+#: hook stiffness of the orbit tests (leading multipliers a complex pair of modulus ~0.8 at
+#: the small resolution) and ROS2 steps per revolution
+K_H = 0.25
 N_STEPS = 24
 
 
@@ -69,8 +70,8 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
     d[0, 1], d[1, 0] = lam[0].imag, -lam[0].imag
     v = rng.standard_normal((n, n))
     a = jnp.asarray(v @ d @ np.linalg.inv(v))
-    q, h, k = FQ._arnoldi(lambda x: a @ x, jnp.asarray(rng.standard_normal(n)), 20)
-    assert int(k) == 20
+    q, h, k, breakdown = FQ._arnoldi(lambda x: a @ x, rng.standard_normal(n), 20)
+    assert k == 20 and not breakdown
     np.testing.assert_allclose(q @ q.T, np.eye(21), atol=1e-12)
     np.testing.assert_allclose(a @ q[:20].T, q.T @ h, atol=1e-10)
     ritz = np.linalg.eigvals(np.asarray(h[:20, :20]))
@@ -80,10 +81,12 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
         assert np.min(np.abs(ritz - w)) < 1e-10
     b = jnp.asarray(rng.standard_normal(n))
     x, steps, rel = FQ._gmres(lambda y: a @ y - y, b, 40, 1e-9)
-    assert float(rel) <= 1e-9 and int(steps) < 40
+    print("GMRES steps", steps, "relative residual", rel)
+    assert rel <= 1e-9 and steps < 40
     np.testing.assert_allclose(x, np.linalg.solve(np.asarray(a) - np.eye(n), b), rtol=1e-7)
 
 
+@pytest.mark.validation
 def test_chart_round_trip_and_size(model, orbit):
     """u -> state -> u is the identity (1e-12); the chart has 6 coordinates per node (no
     quaternion norms, no pose); the orbit's own frames sit at g = 0."""
@@ -100,6 +103,7 @@ def test_chart_round_trip_and_size(model, orbit):
     assert dy.shape == (n, 3) and rot.shape == (n, 3)
 
 
+@pytest.mark.validation
 def test_return_map_follows_simulate(model):
     """From a 3 deg hook tilt: one revolution of the map (N_STEPS equal steps in psi) ends
     where an accurate `simulate` run (rtol = atol = 1e-6) is at the map's period: the motor
@@ -122,6 +126,7 @@ def test_return_map_follows_simulate(model):
     assert gap < 2e-9
 
 
+@pytest.mark.validation
 def test_map_jvp_matches_finite_differences(pmap, jac):
     """The forward-mode derivative of P (the dense JVP matrix) along a random direction
     equals the central finite difference (step 1e-5 in the nondimensional chart) to 1e-6
@@ -137,6 +142,7 @@ def test_map_jvp_matches_finite_differences(pmap, jac):
     assert err < 1e-6
 
 
+@pytest.mark.validation
 def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     """Newton-Krylov reaches |P(u) - u| < 1e-8 (nondimensional); the public map from the
     orbit's state comes back to it (1e-8 in the chart, same period); the counts are
@@ -157,6 +163,7 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     assert float(jnp.linalg.norm(p(u) - u)) < 1e-8
 
 
+@pytest.mark.validation
 def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, jac):
     """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
     eigenvalues of the dense forward-mode dP/du at the fixed point to 1e-6."""
