@@ -19,9 +19,9 @@ from jaxflick import flick as F
 from jaxflick.flick import _floquet as FQ
 
 SMALL = dict(n_hook=6, n_flagellum=6, n_body=60)
-#: hook stiffness of the orbit tests (leading multipliers a complex pair of modulus ~0.8 at
+#: hook stiffness of the orbit tests (leading multipliers a complex pair of modulus ~0.7 at
 #: the small resolution) and ROS2 steps per revolution
-K_H = 0.25
+K_H = 0.5
 N_STEPS = 24
 
 
@@ -103,12 +103,22 @@ def test_chart_round_trip_and_size(model, orbit):
     assert dy.shape == (n, 3) and rot.shape == (n, 3)
 
 
+@pytest.fixture(scope="module")
+def multipliers(model, orbit):
+    return F.floquet(model, orbit=orbit, n_steps=N_STEPS)
+
+
 @pytest.mark.validation
-def test_return_map_follows_simulate(model):
-    """From a 3 deg hook tilt: one revolution of the map (N_STEPS equal steps in psi) ends
-    where an accurate `simulate` run (rtol = atol = 1e-6) is at the map's period: the motor
-    angle within 1e-3 rad of 2 pi and the rod nodes within 2 nm."""
-    v0 = F.initial_state(model, 0.05)
+def test_return_map_follows_simulate(model, orbit, multipliers):
+    """From the orbit displaced along its leading Floquet mode (hook tilted by ~1 deg), one
+    revolution of the map (N_STEPS equal steps in psi) ends where an accurate `simulate` run
+    (rtol = atol = 1e-6) is at the map's period: the motor angle within 1e-3 rad of 2 pi and
+    the rod nodes within 2 nm (the map's second-order error over a revolution)."""
+    chart = orbit.chart
+    mode = np.real(np.asarray(multipliers.modes[0]))
+    dy, rot = chart.split(mode)
+    scale = 0.02 / float(np.max(np.abs(np.asarray(rot))))
+    v0 = chart.state(model, chart.coordinates(model, orbit.state) + scale * jnp.asarray(mode))
     rev = F.return_map(model, v0, n_steps=N_STEPS)
     assert float(rev.state[7]) == pytest.approx(2 * np.pi, abs=1e-12)
     sol = F.simulate(
@@ -118,9 +128,10 @@ def test_return_map_follows_simulate(model):
     x_map = F.lab_rod(model, rev.state)[0]
     x_ref = F.lab_rod(model, ref)[0]
     gap = float(jnp.max(jnp.linalg.norm(x_map - x_ref, axis=1)))
+    moved = float(jnp.max(jnp.linalg.norm(x_map - F.lab_rod(model, v0)[0], axis=1)))
     print(
-        f"psi {float(ref[7]) - 2 * np.pi:+.2e} rad, node gap {1e9 * gap:.3f} nm, period "
-        f"{1e3 * float(rev.period):.4f} ms"
+        f"psi {float(ref[7]) - 2 * np.pi:+.2e} rad, node gap {1e9 * gap:.3f} nm (nodes moved "
+        f"{1e9 * moved:.1f} nm), period {1e3 * float(rev.period):.4f} ms, {sol.num_steps} steps"
     )
     assert float(ref[7]) == pytest.approx(2 * np.pi, abs=1e-3)
     assert gap < 2e-9
@@ -129,17 +140,20 @@ def test_return_map_follows_simulate(model):
 @pytest.mark.validation
 def test_map_jvp_matches_finite_differences(pmap, jac):
     """The forward-mode derivative of P (the dense JVP matrix) along a random direction
-    equals the central finite difference (step 1e-5 in the nondimensional chart) to 1e-6
-    relative."""
+    equals the Richardson-extrapolated central finite difference (steps 1e-4, 5e-5 in the
+    nondimensional chart) to 1e-6 relative."""
     p, u = pmap
     d = jax.random.normal(jax.random.PRNGKey(2), u.shape)
     d = d / jnp.linalg.norm(d)
-    h = 1e-5
-    fd = (p(u + h * d) - p(u - h * d)) / (2 * h)
+    fd = {}
+    for h in (1e-4, 5e-5):
+        fd[h] = (p(u + h * d) - p(u - h * d)) / (2 * h)
+    rich = (4 * fd[5e-5] - fd[1e-4]) / 3  # Richardson: O(h^4)
     jv = jac @ d
-    err = float(jnp.linalg.norm(jv - fd) / jnp.linalg.norm(jv))
-    print("relative JVP error", err)
-    assert err < 1e-6
+    err = {k: float(jnp.linalg.norm(jv - f) / jnp.linalg.norm(jv)) for k, f in fd.items()}
+    err_r = float(jnp.linalg.norm(jv - rich) / jnp.linalg.norm(jv))
+    print("relative JVP error: central", err, "Richardson", err_r)
+    assert err_r < 1e-6
 
 
 @pytest.mark.validation
@@ -164,10 +178,10 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
 
 
 @pytest.mark.validation
-def test_arnoldi_multipliers_match_dense_jacobian(model, orbit, jac):
+def test_arnoldi_multipliers_match_dense_jacobian(multipliers, jac):
     """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
     eigenvalues of the dense forward-mode dP/du at the fixed point to 1e-6."""
-    fl = F.floquet(model, orbit=orbit, n_steps=N_STEPS)
+    fl = multipliers
     lam = np.linalg.eigvals(np.asarray(jac))
     lam = lam[np.argsort(-np.abs(lam))]
     got = np.asarray(fl.multipliers)

@@ -425,8 +425,8 @@ def periodic_orbit(
     **Arguments:**
     - `model`: the swimmer (`ConstantStiffness` hook; motor driving forward).
     - `guess`: flat state to start from (e.g. a neighbouring k_H's `PeriodicOrbit.state`;
-      default `initial_state(model, tilt)`), run for `warmup` (s, > 0) by `simulate` and
-      carried on to the next section.
+      default `initial_state(model, tilt)`), run for `warmup` (s, > 0; 0 allowed with a
+      guess: none) by `simulate` and carried on to the next section.
     - `tilt` (rad): the initial hook deflection when `guess` is None.
     - `n_steps`: ROS2 steps per revolution (static int >= 4).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
@@ -444,11 +444,12 @@ def periodic_orbit(
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
     check_range("gmres_rtol", gmres_rtol, high=1.0, high_inclusive=False)
-    check_range("warmup", warmup, high=1.0, unit="s")
+    check_range("warmup", warmup, low_inclusive=guess is not None, high=1.0, unit="s")
     # the warm-up relaxes the fast modes (the hook's twist, stretching) that a fixed step in
     # psi cannot follow: e.g. a neighbouring k_H's orbit carries the other k_H's twist
-    v0 = initial_state(model, tilt) if guess is None else jnp.asarray(guess, float)
-    v = jnp.asarray(simulate(model, np.array([0.0, float(warmup)]), state0=v0).ys[-1])
+    v = initial_state(model, tilt) if guess is None else jnp.asarray(guess, float)
+    if warmup > 0:
+        v = jnp.asarray(simulate(model, np.array([0.0, float(warmup)]), state0=v).ys[-1])
     if not float(v[7]) >= 0.0:
         raise ValueError(
             f"motor angle psi = {float(v[7])!r} at the start (guess or warm-up end) is "
@@ -642,6 +643,7 @@ def critical_kh(
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
     position with the retained end's value halved when it is kept twice: superlinear and
     never leaves the bracket); the multipliers on both sides come from two more analyses.
+    Each orbit is continued from the nearest stiffer one analysed (module code comment).
 
     **Arguments:** `model` (template: its hook EI is replaced, `with_k_h`); `k_range` (lo,
     hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
@@ -662,16 +664,23 @@ def critical_kh(
     done = {}  # k -> FloquetResult
 
     def analyse(k):
-        # each k_H from its own start (`periodic_orbit`'s warm-up from `initial_state`): the
-        # orbit of another k_H carries another static hook twist, whose relaxation (the hook
-        # base spinning against the hook's twist spring) takes the warm-up thousands of steps
+        # continuation from the nearest stiffer orbit without warm-up: its hook is twisted
+        # less than the static twist M_M s / GJ at k, so the hook base winds forward (psi_dot
+        # grows) while the twist settles; from a softer orbit it would unwind (psi_dot < 0,
+        # no section). Without a stiffer orbit, or if that fails, its own warm-up.
         m = with_k_h(model, k)
+        stiffer = [kk for kk in done if kk > k]
+        orbit = None
+        if stiffer:
+            guess = done[min(stiffer)].orbit.state
+            try:
+                orbit = periodic_orbit(m, guess=guess, warmup=0.0, n_steps=n_steps, **orbit_kwargs)
+            except (ValueError, RuntimeError):
+                orbit = None
+        if orbit is None:
+            orbit = periodic_orbit(m, n_steps=n_steps, **orbit_kwargs)
         fl = floquet(
-            m,
-            n_multipliers=n_multipliers,
-            krylov_dim=krylov_dim,
-            n_steps=n_steps,
-            orbit=periodic_orbit(m, n_steps=n_steps, **orbit_kwargs),
+            m, n_multipliers=n_multipliers, krylov_dim=krylov_dim, n_steps=n_steps, orbit=orbit
         )
         done[k] = fl
         return float(fl.spectral_radius) - 1.0
