@@ -643,7 +643,6 @@ def critical_kh(
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
     position with the retained end's value halved when it is kept twice: superlinear and
     never leaves the bracket); the multipliers on both sides come from two more analyses.
-    Each orbit is continued from the nearest stiffer one analysed (module code comment).
 
     **Arguments:** `model` (template: its hook EI is replaced, `with_k_h`); `k_range` (lo,
     hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
@@ -664,21 +663,11 @@ def critical_kh(
     done = {}  # k -> FloquetResult
 
     def analyse(k):
-        # continuation from the nearest stiffer orbit without warm-up: its hook is twisted
-        # less than the static twist M_M s / GJ at k, so the hook base winds forward (psi_dot
-        # grows) while the twist settles; from a softer orbit it would unwind (psi_dot < 0,
-        # no section). Without a stiffer orbit, or if that fails, its own warm-up.
+        # each k_H from its own start (`periodic_orbit`'s warm-up from `initial_state`): the
+        # orbit of another k_H carries another static hook twist, and the map from it alone
+        # meets psi_dot < 0 while that twist settles
         m = with_k_h(model, k)
-        stiffer = [kk for kk in done if kk > k]
-        orbit = None
-        if stiffer:
-            guess = done[min(stiffer)].orbit.state
-            try:
-                orbit = periodic_orbit(m, guess=guess, warmup=0.0, n_steps=n_steps, **orbit_kwargs)
-            except (ValueError, RuntimeError):
-                orbit = None
-        if orbit is None:
-            orbit = periodic_orbit(m, n_steps=n_steps, **orbit_kwargs)
+        orbit = periodic_orbit(m, n_steps=n_steps, **orbit_kwargs)
         fl = floquet(
             m, n_multipliers=n_multipliers, krylov_dim=krylov_dim, n_steps=n_steps, orbit=orbit
         )
