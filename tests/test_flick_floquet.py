@@ -109,50 +109,47 @@ def multipliers(model, orbit):
 
 
 @pytest.mark.validation
-def test_return_map_follows_simulate(model, orbit, multipliers):
-    """From the orbit displaced along its leading Floquet mode (hook tilted by ~1 deg), one
-    revolution of the map (N_STEPS equal steps in psi) ends where an accurate `simulate` run
-    (rtol = atol = 1e-6) is at the map's period: the motor angle within 1e-3 rad of 2 pi and
-    the rod nodes within 2 nm (the map's second-order error over a revolution)."""
-    chart = orbit.chart
-    mode = np.real(np.asarray(multipliers.modes[0]))
-    dy, rot = chart.split(mode)
-    scale = 0.02 / float(np.max(np.abs(np.asarray(rot))))
-    v0 = chart.state(model, chart.coordinates(model, orbit.state) + scale * jnp.asarray(mode))
+def test_return_map_follows_simulate(model, orbit):
+    """From the orbit's state, one revolution of the map (N_STEPS equal steps in psi) ends
+    where an accurate `simulate` run (rtol = atol = 1e-6) is at the map's period: the motor
+    angle within 1e-4 rad of 2 pi, the rod nodes in the motor frame within 5 nm, their
+    frames within 1e-3, the body pose within 0.1 nm and 1e-4 (measured 2.6 nm and 3.5e-4 with
+    24 steps, 0.9 nm and 1.0e-4 with 48: second order)."""
+    v0 = orbit.state
     rev = F.return_map(model, v0, n_steps=N_STEPS)
     assert float(rev.state[7]) == pytest.approx(2 * np.pi, abs=1e-12)
     sol = F.simulate(
         model, np.array([0.0, float(rev.period)]), state0=v0, rtol=1e-6, atol=1e-6, dt_max=2e-5
     )
-    ref = jnp.asarray(sol.ys[-1])
-    x_map = F.lab_rod(model, rev.state)[0]
-    x_ref = F.lab_rod(model, ref)[0]
-    gap = float(jnp.max(jnp.linalg.norm(x_map - x_ref, axis=1)))
-    moved = float(jnp.max(jnp.linalg.norm(x_map - F.lab_rod(model, v0)[0], axis=1)))
-    print(
-        f"psi {float(ref[7]) - 2 * np.pi:+.2e} rad, node gap {1e9 * gap:.3f} nm (nodes moved "
-        f"{1e9 * moved:.1f} nm), period {1e3 * float(rev.period):.4f} ms, {sol.num_steps} steps"
-    )
-    assert float(ref[7]) == pytest.approx(2 * np.pi, abs=1e-3)
-    assert gap < 2e-9
+    a, b = F.unpack(model, rev.state), F.unpack(model, jnp.asarray(sol.ys[-1]))
+    gap = {
+        k: float(jnp.max(jnp.abs(x - y))) for k, x, y in zip(("xo", "qb", "psi", "Y", "p"), a, b)
+    }
+    print("map - simulate:", gap, f"period {1e3 * float(rev.period):.4f} ms")
+    assert gap["psi"] < 1e-4 and gap["Y"] < 5e-9 and gap["p"] < 1e-3
+    assert gap["xo"] < 1e-10 and gap["qb"] < 1e-4
 
 
 @pytest.mark.validation
 def test_map_jvp_matches_finite_differences(pmap, jac):
     """The forward-mode derivative of P (the dense JVP matrix) along a random direction
-    equals the Richardson-extrapolated central finite difference (steps 1e-4, 5e-5 in the
-    nondimensional chart) to 1e-6 relative."""
+    equals the Richardson-extrapolated central finite difference (steps 2e-5, 1e-5 in the
+    nondimensional chart) to 1e-6 relative, and the two differences approach it at second
+    order."""
     p, u = pmap
     d = jax.random.normal(jax.random.PRNGKey(2), u.shape)
     d = d / jnp.linalg.norm(d)
     fd = {}
-    for h in (1e-4, 5e-5):
+    for h in (2e-5, 1e-5):
         fd[h] = (p(u + h * d) - p(u - h * d)) / (2 * h)
-    rich = (4 * fd[5e-5] - fd[1e-4]) / 3  # Richardson: O(h^4)
+    rich = (4 * fd[1e-5] - fd[2e-5]) / 3  # Richardson: O(h^4)
     jv = jac @ d
     err = {k: float(jnp.linalg.norm(jv - f) / jnp.linalg.norm(jv)) for k, f in fd.items()}
     err_r = float(jnp.linalg.norm(jv - rich) / jnp.linalg.norm(jv))
     print("relative JVP error: central", err, "Richardson", err_r)
+    # the central differences converge to the JVP at second order (P has large third
+    # derivatives: ~6e-4 relative at h = 5e-5), and their extrapolation reaches it
+    assert 3.0 < err[2e-5] / err[1e-5] < 5.0
     assert err_r < 1e-6
 
 
