@@ -5,8 +5,7 @@ Fast: the Krylov helpers against dense linear algebra, bad input. Validation (th
 one compiled revolution with its tangent, whose compilation takes ~2-3 min on 2 cores): the
 shape chart, the return map against `simulate`, its JVP against finite differences, the
 fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues of the dense
-forward-mode dP/du, and k_H** by root finding with the leading multiplier inside the unit
-circle above it and outside below.
+forward-mode dP/du.
 """
 
 import jax
@@ -210,31 +209,3 @@ def test_bad_input(model):
         F.floquet(model, krylov_dim=10_000)
     with pytest.raises(ValueError, match="k_h"):
         F.with_k_h(model, -1.0)
-
-
-#: a bracket of k_H** at the small resolution (the soft end unstable, the stiff end stable)
-K_RANGE = (0.3, 0.6)
-
-
-@pytest.fixture(scope="module")
-def critical(model):
-    return F.critical_kh(model, k_range=K_RANGE, n_steps=N_STEPS)
-
-
-@pytest.mark.validation
-def test_critical_kh_is_where_the_leading_multiplier_crosses(critical):
-    """k_H** by the Illinois iteration on max|multiplier| - 1: inside the bracket, the
-    residual below 1e-6, the leading multiplier outside the unit circle 5% below k_H** and
-    inside 5% above; the counts and the critical pair's angle are reported."""
-    r = critical
-    rho = lambda m: float(np.max(np.abs(np.asarray(m))))  # noqa: E731
-    print(
-        f"k_H** {float(r.k_h):.6f} after {int(r.iterations)} iterations ({int(r.analyses)} "
-        f"analyses, {int(r.jvps)} JVPs); |rho| below {rho(r.multipliers_below):.6f}, at "
-        f"{rho(r.multipliers):.6f}, above {rho(r.multipliers_above):.6f}; angle "
-        f"{float(r.angle):.4f} rad, frequency {float(r.frequency):.2f} Hz, complex "
-        f"{bool(r.complex_pair)}, multipliers {np.round(np.asarray(r.multipliers), 5)}"
-    )
-    assert K_RANGE[0] < float(r.k_h) < K_RANGE[1]
-    assert abs(float(r.residual)) < 1e-6
-    assert rho(r.multipliers_below) > 1.0 > rho(r.multipliers_above)

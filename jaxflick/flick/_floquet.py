@@ -503,7 +503,9 @@ class FloquetResult(eqx.Module):
     unit Ritz vector x (the Arnoldi error bound); `modes` (k, 6N) complex Ritz vectors in the
     orbit's chart coordinates (`ShapeChart.split` gives node displacements and frame
     rotations); `angle` (rad, |arg| of the leading multiplier: the turn of the mode per
-    revolution); `krylov_steps` (Arnoldi steps = JVPs of P); `k_h`.
+    revolution); `krylov_steps` (Arnoldi steps = JVPs of P; fewer than `krylov_dim` at
+    breakdown, when the Krylov space is invariant because all but a few multipliers vanish to
+    round-off: those are then exact, and any missing ones are reported as 0); `k_h`.
     """
 
     orbit: PeriodicOrbit
