@@ -549,6 +549,8 @@ def floquet(
 
     Eigenvalues of the `krylov_dim` x `krylov_dim` Hessenberg matrix of Arnoldi on JVPs of
     the return map P at the fixed point (its chart centred there), from a random start.
+    They are the multipliers of the discrete map: `n_steps` sets how close they are to the
+    flow's, so compare two values of it (benchmarks/results_flick_floquet*.md).
 
     **Arguments:** `model`; `orbit` (default: `periodic_orbit(model, n_steps=n_steps,
     **orbit_kwargs)`); `n_multipliers` (k >= 1, < `krylov_dim`); `krylov_dim` (Arnoldi steps,
