@@ -11,7 +11,9 @@ result codes `SIMULATE_RESULTS`), `instantaneous` (`Instant`), `rigid_swimmer`
 (`RigidSwimming`), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`,
 `trajectory`, `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`,
 `hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end,
-`FlickRun`). The motor is a `jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
+`FlickRun`); Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
+`periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results. The motor is a
+`jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
 """
 
 from ._analysis import balance_residual as balance_residual
@@ -33,6 +35,17 @@ from ._dynamics import instantaneous as instantaneous
 from ._dynamics import lab_rod as lab_rod
 from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
+from ._floquet import CriticalResult as CriticalResult
+from ._floquet import FloquetResult as FloquetResult
+from ._floquet import PeriodicOrbit as PeriodicOrbit
+from ._floquet import Revolution as Revolution
+from ._floquet import ShapeChart as ShapeChart
+from ._floquet import critical_kh as critical_kh
+from ._floquet import floquet as floquet
+from ._floquet import periodic_orbit as periodic_orbit
+from ._floquet import return_map as return_map
+from ._floquet import shape_chart as shape_chart
+from ._floquet import with_k_h as with_k_h
 from ._model import FlickSwimmer as FlickSwimmer
 from ._model import flick_swimmer as flick_swimmer
 from ._model import full_mobility as full_mobility
@@ -84,4 +97,16 @@ __all__ = [
     "simulate",
     "swimmer_rod",
     "unpack",
+    # Floquet analysis of the forward run (_floquet)
+    "CriticalResult",
+    "FloquetResult",
+    "PeriodicOrbit",
+    "Revolution",
+    "ShapeChart",
+    "critical_kh",
+    "floquet",
+    "periodic_orbit",
+    "return_map",
+    "shape_chart",
+    "with_k_h",
 ]
