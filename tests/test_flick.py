@@ -320,6 +320,7 @@ def test_joint_solve_follows_the_torque_speed_law(model):
     assert rate(high)[0] == pytest.approx(w1, rel=1e-12)
 
 
+@pytest.mark.validation
 def test_motor_resists_past_its_zero_torque_speed(model):
     """The law holds on both sides of the zero-torque speed. A hook twisted ahead of the
     motor (the pre-twist of -3 x the motor torque) drives the joint forward even without

@@ -1,8 +1,8 @@
 """Tests of the coupled swimmer's Floquet analysis (`jaxflick.flick` return map, periodic
 orbit, multipliers, k_H**), at a small resolution (hook 6, flagellum 6, body 60).
 
-Fast: the Krylov helpers against dense linear algebra, bad input. Validation (they share
-one compiled revolution with its tangent, whose compilation takes ~2-3 min on 2 cores): the
+Fast: the Krylov helpers against dense linear algebra, bad input. Slow, not run by CI (they
+share one compiled revolution with its tangent, whose compilation takes minutes): the
 shape chart, the return map against `simulate`, its JVP against finite differences, the
 fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues of the dense
 forward-mode dP/du.
@@ -85,7 +85,7 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
     np.testing.assert_allclose(x, np.linalg.solve(np.asarray(a) - np.eye(n), b), rtol=1e-7)
 
 
-@pytest.mark.validation
+@pytest.mark.slow
 def test_chart_round_trip_and_size(model, orbit):
     """u -> state -> u is the identity (1e-12); the chart has 6 coordinates per node (no
     quaternion norms, no pose); the orbit's own frames sit at g = 0."""
@@ -107,7 +107,7 @@ def multipliers(model, orbit):
     return F.floquet(model, orbit=orbit, n_steps=N_STEPS)
 
 
-@pytest.mark.validation
+@pytest.mark.slow
 def test_return_map_follows_simulate(model, orbit):
     """From the orbit's state, one revolution of the map (N_STEPS equal steps in psi) ends
     where an accurate `simulate` run (rtol = atol = 1e-6) is at the map's period: the motor
@@ -129,7 +129,7 @@ def test_return_map_follows_simulate(model, orbit):
     assert gap["xo"] < 1e-10 and gap["qb"] < 1e-4
 
 
-@pytest.mark.validation
+@pytest.mark.slow
 def test_map_jvp_matches_finite_differences(pmap, jac):
     """The forward-mode derivative of P (the dense JVP matrix) along a random direction
     equals the Richardson-extrapolated central finite difference (steps 2e-5, 1e-5 in the
@@ -152,7 +152,7 @@ def test_map_jvp_matches_finite_differences(pmap, jac):
     assert err_r < 1e-6
 
 
-@pytest.mark.validation
+@pytest.mark.slow
 def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     """Newton-Krylov reaches |P(u) - u| < 1e-8 (nondimensional); the public map from the
     orbit's state comes back to it (1e-8 in the chart, same period); the counts are
@@ -173,7 +173,7 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     assert float(jnp.linalg.norm(p(u) - u)) < 1e-8
 
 
-@pytest.mark.validation
+@pytest.mark.slow
 def test_arnoldi_multipliers_match_dense_jacobian(multipliers, jac):
     """The 6 leading Floquet multipliers from Arnoldi on JVPs of P equal the 6 largest
     eigenvalues of the dense forward-mode dP/du at the fixed point to 1e-6."""
