@@ -643,6 +643,10 @@ def critical_kh(
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
 
+    Not yet validated: the multipliers of the fixed-step map change with `n_steps` at the
+    resolutions tried, and no test has run this function; check the leading multiplier's
+    convergence in `n_steps` (`floquet`) before trusting a k_H** from it.
+
     The root of g(k_H) = max|multiplier|(k_H) - 1 of `floquet`, inside `k_range` (the soft
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
     position with the retained end's value halved when it is kept twice: superlinear and
