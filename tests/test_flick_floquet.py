@@ -15,7 +15,8 @@ import pytest
 
 import jaxflick  # noqa: F401  (float64)
 from jaxflick import flick as F
-from jaxflick.flick import _floquet as FQ
+from jaxflick.flick import _krylov as KR
+from jaxflick.flick import _return_map as RM
 
 SMALL = dict(n_hook=6, n_flagellum=6, n_body=60)
 #: hook stiffness of the orbit tests (leading multipliers a complex pair of modulus ~0.7 at
@@ -38,7 +39,7 @@ def orbit(model):
 def pmap(model, orbit):
     """P in the orbit's chart and its fixed point u*."""
     chart = orbit.chart
-    return (lambda u: FQ._map_coordinates(model, chart, u, N_STEPS)[0]), chart.coordinates(
+    return (lambda u: RM._map_coordinates(model, chart, u, N_STEPS)[0]), chart.coordinates(
         model, orbit.state
     )
 
@@ -49,7 +50,7 @@ def jac(model, orbit, pmap):
     batches), through the same compiled revolution (a batched one would compile again)."""
     _, u = pmap
     chart = orbit.chart
-    cols = [FQ._map_jvp(model, chart, u, e, N_STEPS)[1] for e in jnp.eye(u.size)]
+    cols = [RM._map_jvp(model, chart, u, e, N_STEPS)[1] for e in jnp.eye(u.size)]
     return jnp.stack(cols, 1)
 
 
@@ -69,7 +70,7 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
     d[0, 1], d[1, 0] = lam[0].imag, -lam[0].imag
     v = rng.standard_normal((n, n))
     a = jnp.asarray(v @ d @ np.linalg.inv(v))
-    q, h, k, breakdown = FQ._arnoldi(lambda x: a @ x, rng.standard_normal(n), 20)
+    q, h, k, breakdown = KR.arnoldi(lambda x: a @ x, rng.standard_normal(n), 20)
     assert k == 20 and not breakdown
     np.testing.assert_allclose(q @ q.T, np.eye(21), atol=1e-12)
     np.testing.assert_allclose(a @ q[:20].T, q.T @ h, atol=1e-10)
@@ -79,7 +80,7 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
     for w in want:
         assert np.min(np.abs(ritz - w)) < 1e-10
     b = jnp.asarray(rng.standard_normal(n))
-    x, steps, rel = FQ._gmres(lambda y: a @ y - y, b, 40, 1e-9)
+    x, steps, rel = KR.gmres(lambda y: a @ y - y, b, 40, 1e-9)
     print("GMRES steps", steps, "relative residual", rel)
     assert rel <= 1e-9 and steps < 40
     np.testing.assert_allclose(x, np.linalg.solve(np.asarray(a) - np.eye(n), b), rtol=1e-7)

@@ -35,22 +35,22 @@ from ._dynamics import instantaneous as instantaneous
 from ._dynamics import lab_rod as lab_rod
 from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
-from ._floquet import CriticalResult as CriticalResult
 from ._floquet import FloquetResult as FloquetResult
 from ._floquet import PeriodicOrbit as PeriodicOrbit
-from ._floquet import Revolution as Revolution
-from ._floquet import ShapeChart as ShapeChart
-from ._floquet import critical_kh as critical_kh
 from ._floquet import floquet as floquet
 from ._floquet import periodic_orbit as periodic_orbit
-from ._floquet import return_map as return_map
-from ._floquet import shape_chart as shape_chart
-from ._floquet import with_k_h as with_k_h
 from ._model import FlickSwimmer as FlickSwimmer
 from ._model import flick_swimmer as flick_swimmer
 from ._model import full_mobility as full_mobility
 from ._model import hydro_matrices as hydro_matrices
 from ._model import swimmer_rod as swimmer_rod
+from ._onset import CriticalResult as CriticalResult
+from ._onset import critical_kh as critical_kh
+from ._onset import with_k_h as with_k_h
+from ._return_map import Revolution as Revolution
+from ._return_map import ShapeChart as ShapeChart
+from ._return_map import return_map as return_map
+from ._return_map import shape_chart as shape_chart
 from ._rigid import RigidMotion as RigidMotion
 from ._rigid import RigidSwimming as RigidSwimming
 from ._rigid import rigid_swimmer as rigid_swimmer
@@ -97,7 +97,7 @@ __all__ = [
     "simulate",
     "swimmer_rod",
     "unpack",
-    # Floquet analysis of the forward run (_floquet)
+    # Floquet analysis of the forward run (_return_map, _floquet, _onset)
     "CriticalResult",
     "FloquetResult",
     "PeriodicOrbit",
