@@ -293,3 +293,17 @@ def test_forward_mode_gradient_option_gives_the_same_fit():
     np.testing.assert_allclose(b.covariance, a.covariance, rtol=1e-8)
     with pytest.raises(ValueError, match="gradient = 'sideways' is invalid"):
         fit.fit_stiffness(data, kh_star=ks, gradient="sideways")
+
+
+def test_a_fit_stopped_by_max_steps_has_a_result_code_or_raises():
+    data, ks, _ = _problem(40, 1, 5e-26, 2e-25, beta=4.0)
+    kw = dict(kh_star=ks, n_bootstrap=2, profile=False, max_steps=1)
+    with pytest.raises(RuntimeError, match="max_steps"):
+        fit.fit_stiffness(data, **kw)
+    res = fit.fit_stiffness(data, throw=False, **kw)
+    assert res.result == 1 and not res.converged
+    assert "max_steps" in fit.FIT_RESULTS[res.result]
+    assert np.asarray(res.bootstrap_result).shape == (2,)
+    assert not np.any(np.asarray(res.bootstrap_converged))
+    good = fit.fit_stiffness(data, kh_star=ks, profile=False)
+    assert good.result == 0 and good.converged and good.bootstrap_converged is None

@@ -152,6 +152,19 @@ def test_bad_input_raises(kwargs, word):
             f(k_h, m, **kwargs)
 
 
+def test_a_failed_integration_has_a_result_code_or_raises():
+    """tsit5 capped at 64 n_steps steps: code 1 per batch element (throw=False) or an error."""
+    kw = dict(solver="tsit5", n_steps=1, rtol=1e-10, atol=1e-10, n_save=3)
+    sol = hook.solve(jnp.array([0.05, 0.5]), 0.8, throw=False, **kw)
+    assert np.asarray(sol.result).tolist() == [1, 0]
+    assert "max_steps" in hook.SOLVE_RESULTS[1]
+    with pytest.raises(Exception, match="max_steps"):
+        jax.block_until_ready(hook.solve(0.05, 0.8, **kw).x)
+    assert int(hook.solve(0.4, 0.35, n_save=3).result) == 0
+    with pytest.raises(ValueError, match="throw"):
+        hook.solve(0.4, 0.35, throw=1)
+
+
 def test_bad_input_other_entry_points():
     """exact_*, linear_response and paper_coefficients validate too."""
     with pytest.raises(ValueError, match="k_h"):

@@ -55,6 +55,7 @@ from ._profile import ProfileInterval as ProfileInterval
 from ._profile import compare_criteria as compare_criteria
 from ._recovery import RecoveryStudy as RecoveryStudy
 from ._recovery import recovery_study as recovery_study
+from ._stiffness import FIT_RESULTS as FIT_RESULTS
 from ._stiffness import StiffnessFit as StiffnessFit
 from ._stiffness import fit_stiffness as fit_stiffness
 from ._synthetic import KH_SETTINGS as KH_SETTINGS
@@ -67,6 +68,7 @@ from ._synthetic import synthetic_table as synthetic_table
 
 __all__ = [
     "EI_SCALE",
+    "FIT_RESULTS",
     "CriterionComparison",
     "FitData",
     "HookLoads",

@@ -24,7 +24,20 @@ from ._likelihood import (
 from ._optimize import _hessian, _solve
 from ._profile import ProfileInterval, profile_intervals
 
-__all__ = ["StiffnessFit", "fit_stiffness"]
+__all__ = ["FIT_RESULTS", "StiffnessFit", "fit_stiffness"]
+
+#: reasons indexed by `StiffnessFit.result` (and `bootstrap_result`); 0 = successful
+FIT_RESULTS = (
+    "successful",
+    "L-BFGS stopped at max_steps with |grad| above 10 tol",
+    "non-finite objective or gradient",
+)
+
+
+def _fit_result(gnorm, tol):
+    """Result code(s) of `FIT_RESULTS` from the final gradient norm(s)."""
+    g = np.asarray(gnorm)
+    return np.where(~np.isfinite(g), 2, np.where(g <= 10 * tol, 0, 1)).astype(int)
 
 
 class StiffnessFit(eqx.Module):
@@ -37,8 +50,10 @@ class StiffnessFit(eqx.Module):
       (EI in N m^2, sharpness dimensionless, extras as given).
     - `covariance`: (p, p) Laplace covariance of `theta` (inverse Hessian of the negative log
       posterior); `hessian_min_eig`: its Hessian's smallest eigenvalue (> 0 at a minimum).
-    - `objective`, `grad_norm`, `steps`, `converged`: optimizer diagnostics.
-    - `bootstrap_theta`: (B, p) refits on resampled runs, or None; `bootstrap_converged`: (B,).
+    - `objective`, `grad_norm`, `steps`: optimizer diagnostics; `result`: int code of the
+      main fit indexing `FIT_RESULTS` (0 successful; `converged` is `result == 0`).
+    - `bootstrap_theta`: (B, p) refits on resampled runs, or None; `bootstrap_result`: (B,)
+      codes of the refits (`bootstrap_converged`: (B,) bool, code 0).
     - `margins`: (n,) per-run margins at the optimum (> 0: unstable); `thresholds`: (n,) per-run
       threshold stiffness EI*_i; `misclassified`: number of runs whose label the fitted
       criterion contradicts.
@@ -64,9 +79,9 @@ class StiffnessFit(eqx.Module):
     objective: jnp.ndarray
     grad_norm: jnp.ndarray
     steps: jnp.ndarray
-    converged: bool = eqx.field(static=True)
+    result: int = eqx.field(static=True)
     bootstrap_theta: jnp.ndarray | None
-    bootstrap_converged: jnp.ndarray | None
+    bootstrap_result: jnp.ndarray | None
     margins: jnp.ndarray
     thresholds: jnp.ndarray
     misclassified: int = eqx.field(static=True)
@@ -74,6 +89,16 @@ class StiffnessFit(eqx.Module):
     synthetic: bool = eqx.field(static=True)
     loglik: jnp.ndarray
     profile: tuple = eqx.field(static=True, default=())
+
+    @property
+    def converged(self) -> bool:
+        """The main fit reached its tolerance (`result == 0`)."""
+        return self.result == 0
+
+    @property
+    def bootstrap_converged(self) -> jnp.ndarray | None:
+        """(B,) bool: each bootstrap refit reached its tolerance; None without bootstrap."""
+        return None if self.bootstrap_result is None else self.bootstrap_result == 0
 
     def _index(self, name):
         if name not in self.names:
@@ -262,7 +287,7 @@ def fit_stiffness(
     - `prior`: `Prior` (default: the documented weak prior).
     - `n_bootstrap`, `seed`: stratified bootstrap refits over runs (0: Laplace only).
     - `max_steps`, `tol`: L-BFGS iteration cap and gradient-norm tolerance.
-    - `throw`: raise `RuntimeError` when the main fit does not converge.
+    - `throw`: raise `RuntimeError` when the main fit fails (else see `result`).
     - `progress`: show a tqdm bar over the bootstrap refits.
     - `bootstrap_chunk`: refits per vmapped batch (the last batch is padded: one compilation).
     - `gradient`: "reverse" (jax.grad) or "forward" (the objective's gradient by jax.jacfwd,
@@ -273,6 +298,8 @@ def fit_stiffness(
       (`StiffnessFit.profile`; one vmapped batch of refits per stiffness).
 
     **Returns:** `StiffnessFit`.
+    **Raises:** `ValueError` for bad arguments; `RuntimeError` when the main fit fails and
+    `throw`.
     """
     pb = _problem(
         data, criterion, kh_star, stiffness, sharpness, prior, extra_init, gradient, mislabel
@@ -285,11 +312,12 @@ def fit_stiffness(
     theta0 = _theta0(pb)
     ones = jnp.ones(data.n)
     theta, value, gnorm, steps = _solve(theta0, pb, ones, int(max_steps), float(tol))
-    converged = bool(gnorm <= 10 * tol)
-    if throw and not converged:
+    result = int(_fit_result(gnorm, tol))
+    if throw and result:
         raise RuntimeError(
-            f"stiffness fit did not converge: |grad| = {float(gnorm):.3g} > {10 * tol:.3g} after "
-            f"{int(steps)} steps (raise max_steps, or pass throw=False to inspect it)"
+            f"stiffness fit failed ({FIT_RESULTS[result]}): |grad| = {float(gnorm):.3g}, "
+            f"10 tol = {10 * tol:.3g}, after {int(steps)} steps (raise max_steps, or pass "
+            "throw=False to inspect it)"
         )
     hess = _hessian(theta, pb, ones)
     eig = np.linalg.eigvalsh(np.asarray(hess))
@@ -308,7 +336,7 @@ def fit_stiffness(
             wb = np.concatenate([wb, np.repeat(wb[:1], pad, 0)]) if pad else wb
             tb, _, gb, _ = _solve(theta, pb, jnp.asarray(wb), int(max_steps), float(tol))
             thetas.append(np.asarray(tb)[: chunk - pad])
-            oks.append(np.asarray(gb)[: chunk - pad] <= 10 * tol)
+            oks.append(_fit_result(np.asarray(gb)[: chunk - pad], tol))
             bar.update(chunk - pad)
         bar.close()
         boot, boot_ok = jnp.asarray(np.concatenate(thetas)), jnp.asarray(np.concatenate(oks))
@@ -331,9 +359,9 @@ def fit_stiffness(
         objective=value,
         grad_norm=gnorm,
         steps=steps,
-        converged=converged,
+        result=result,
         bootstrap_theta=boot,
-        bootstrap_converged=boot_ok,
+        bootstrap_result=boot_ok,
         margins=m,
         thresholds=thr,
         misclassified=miscl,

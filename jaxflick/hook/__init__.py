@@ -31,6 +31,7 @@ from ._linear import linear_fit_data as linear_fit_data
 from ._linear import linear_response as linear_response
 from ._linear import paper_coefficients as paper_coefficients
 from ._rod import RK4 as RK4
+from ._rod import SOLVE_RESULTS as SOLVE_RESULTS
 from ._rod import HookSolution as HookSolution
 from ._rod import angles_from_direction as angles_from_direction
 from ._rod import end_angles as end_angles
@@ -42,6 +43,7 @@ __all__ = [
     "ForceEffect",
     "force_effect",
     "HookSolution",
+    "SOLVE_RESULTS",
     "RK4",
     "angles_from_direction",
     "critical_loads",

@@ -55,6 +55,13 @@ from ._checks import (
 # undefined; phi is then the m -> 0+ limit, the direction of d(d3_perp)/dm (see end_angles).
 PHI_SINGULAR_TOL = 1e-12
 
+#: reasons indexed by `HookSolution.result`; 0 = successful
+SOLVE_RESULTS = (
+    "successful",
+    "max_steps reached (tsit5: raise n_steps or loosen rtol/atol)",
+    "non-finite state (k_h or the loads out of the solver's reach)",
+)
+
 _rk4_tableau = diffrax.ButcherTableau(
     a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
     b_sol=np.array([1 / 6, 1 / 3, 1 / 3, 1 / 6]),
@@ -86,12 +93,14 @@ class HookSolution(eqx.Module):
     - `x`: (..., n_save, 3) centreline position, x(0) = 0.
     - `frames`: (..., n_save, 3, 3); `frames[..., k, i, :]` is d_{i+1}(s_k) in lab components.
     - `kappa`: (..., n_save, 3) body-frame curvature/twist components (kappa_1, kappa_2, kappa_3).
+    - `result`: (...) int code indexing `SOLVE_RESULTS` (0: successful).
     """
 
     s: jax.Array
     x: jax.Array
     frames: jax.Array
     kappa: jax.Array
+    result: jax.Array
 
     @property
     def d3(self):
@@ -187,37 +196,57 @@ def _rk4_scan(rhs, y0, args, n_steps, n_save):
     return jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a[None], b]), y0, ys)
 
 
-def _integrate(rhs, y0, args, solver, n_steps, rtol, atol, n_save=None):
-    """Integrate ds y = rhs(s, y, args) over s in [0, 1]; outputs as `_rk4_scan`."""
+def _integrate(rhs, y0, args, solver, n_steps, rtol, atol, n_save=None, with_result=False):
+    """Integrate ds y = rhs(s, y, args) over s in [0, 1]; outputs as `_rk4_scan`, and with
+    `with_result` also the `SOLVE_RESULTS` code (max_steps of tsit5, a non-finite state)."""
     if solver == "rk4":
-        return _rk4_scan(rhs, y0, args, n_steps, n_save)
-    if n_save is None:
-        saveat = diffrax.SaveAt(t1=True)
+        ys = _rk4_scan(rhs, y0, args, n_steps, n_save)
+        stopped = jnp.asarray(False)
     else:
-        saveat = diffrax.SaveAt(ts=jnp.linspace(0.0, 1.0, n_save))
-    return diffrax.diffeqsolve(
-        diffrax.ODETerm(rhs),
-        t0=0.0,
-        t1=1.0,
-        y0=y0,
-        args=args,
-        saveat=saveat,
-        **_solver_setup(solver, n_steps, rtol, atol),
-    ).ys
+        if n_save is None:
+            saveat = diffrax.SaveAt(t1=True)
+        else:
+            saveat = diffrax.SaveAt(ts=jnp.linspace(0.0, 1.0, n_save))
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(rhs),
+            t0=0.0,
+            t1=1.0,
+            y0=y0,
+            args=args,
+            saveat=saveat,
+            throw=not with_result,
+            **_solver_setup(solver, n_steps, rtol, atol),
+        )
+        ys = sol.ys
+        stopped = sol.result != diffrax.RESULTS.successful
+    if not with_result:
+        return ys
+    finite = jnp.all(jnp.stack([jnp.all(jnp.isfinite(a)) for a in jax.tree_util.tree_leaves(ys)]))
+    return ys, jnp.where(stopped, 1, jnp.where(finite, 0, 2))
 
 
 def _as_f64(*xs):
     return tuple(jnp.asarray(x, dtype=jnp.float64) for x in xs)
 
 
-@functools.partial(jax.jit, static_argnames=("n_steps", "solver", "n_save"))
-def _solve_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, n_save, rtol, atol):
+@functools.partial(jax.jit, static_argnames=("n_steps", "solver", "n_save", "throw"))
+def _solve_jit(k_h, m, force, gamma, motor_sign, *, n_steps, solver, n_save, rtol, atol, throw):
     def one(k_h, m, force, gamma, motor_sign):
         y0 = _state_from_moment(jnp.stack([motor_sign, jnp.zeros_like(m), m]) / k_h, gamma)
-        D, kap, X = _integrate(_rhs, y0, (force, gamma), solver, n_steps, rtol, atol, n_save)
-        return HookSolution(s=jnp.linspace(0.0, 1.0, n_save), x=X, frames=D, kappa=kap)
+        (D, kap, X), code = _integrate(
+            _rhs, y0, (force, gamma), solver, n_steps, rtol, atol, n_save, with_result=True
+        )
+        s = jnp.linspace(0.0, 1.0, n_save)
+        return HookSolution(s=s, x=X, frames=D, kappa=kap, result=code)
 
-    return _vectorize(one, k_h, m, force, gamma, motor_sign)
+    sol = _vectorize(one, k_h, m, force, gamma, motor_sign)
+    if throw:
+        worst = jnp.max(sol.result)
+        x = eqx.branched_error_if(
+            sol.x, worst > 0, worst, [f"hook.solve: {r}" for r in SOLVE_RESULTS]
+        )
+        sol = eqx.tree_at(lambda t: t.x, sol, x)
+    return sol
 
 
 def _vectorize(one, k_h, m, force, gamma, motor_sign):
@@ -255,6 +284,7 @@ def solve(
     n_save: int = 65,
     rtol=1e-10,
     atol=1e-12,
+    throw: bool = True,
 ) -> HookSolution:
     """Integrate the hook's Kirchhoff equations (paper Eq 3) from s = 0 to s = L_H.
 
@@ -280,9 +310,16 @@ def solve(
       rounded up to a multiple of n_save - 1 so that outputs are step points; with the
       diffrax solvers outputs between steps are dense-output interpolants.
 
-    **Returns:** a `HookSolution` with `s`, `x`, `frames`, `kappa` (batch shape = broadcast
-    shape of the arguments).
+    - `throw`: raise when an integration fails (tsit5 at its step limit, a non-finite
+      state); with False, see `HookSolution.result`.
+
+    **Returns:** a `HookSolution` with `s`, `x`, `frames`, `kappa`, `result` (batch shape =
+    broadcast shape of the arguments).
+    **Raises:** `ValueError` for bad arguments; an equinox runtime error with the reason when
+    `throw` and an integration fails.
     """
+    if not isinstance(throw, bool):
+        raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
     _check_common(k_h, m, force, gamma, motor_sign, n_steps, solver)
     check_n_steps(n_save, "n_save")
     if n_save < 2:
@@ -301,6 +338,7 @@ def solve(
         n_save=n_save,
         rtol=rtol,
         atol=atol,
+        throw=throw,
     )
 
 
