@@ -87,3 +87,17 @@ def notebook_text(nb) -> str:
             out.append(o.get("text", ""))
             out.append(str(o.get("data", {}).get("text/plain", "")))
     return "\n".join(out)
+
+
+def rod_stiffness_symbol(k, ds, ei, ga):
+    """K(k) (2, 2) per unit length of the discrete rod (ds = 0: the continuum, a = ik, b = 1)."""
+    if ds == 0:
+        a, b = 1j * k, 1.0 + 0j
+    else:
+        a, b = (np.exp(1j * k * ds) - 1) / ds, (1 + np.exp(1j * k * ds)) / 2
+    return np.array(
+        [
+            [ga * abs(a) ** 2, -ga * np.conj(a) * b],
+            [-ga * np.conj(b) * a, ga * abs(b) ** 2 + ei * abs(a) ** 2],
+        ]
+    )

@@ -120,9 +120,9 @@ def rigid_trajectory(model: FlickSwimmer, v, duration, n_steps: int = 64) -> Rig
     every instant, whole-mobility route), from v's body pose and motor angle.
 
     The time-stepping counterpart of `rigid_swimmer`: over the same motor angles it is what
-    the coupled swimmer must do in the stiff limit (tests/test_flick.py). Classical RK4 with
-    `n_steps` equal steps (its error is O((duration / n_steps)^4), negligible at ~60 steps
-    per revolution). **Arguments:** `model`, `v` (flat state), `duration` (s, > 0),
+    the coupled swimmer must do in the stiff limit (tests/test_flick_dynamics.py). Classical
+    RK4 with `n_steps` equal steps (its error is O((duration / n_steps)^4), negligible at ~60
+    steps per revolution). **Arguments:** `model`, `v` (flat state), `duration` (s, > 0),
     `n_steps` (>= 1). **Returns:** `RigidMotion`.
     """
     check_range("duration", duration, unit="s")

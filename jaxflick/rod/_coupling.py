@@ -62,7 +62,7 @@ def sub_points(x, ds, n_sub: int):
     ends; `ds` (N,) the rest segment lengths); its load is spread uniformly there, at the
     midpoints of `n_sub` equal bins, along the chords to its neighbours. Without this,
     centreline blobs a segment apart (ds >> eps) act as isolated spheres and a flagellum
-    loses the drag anisotropy that makes it propel (tests/test_flick.py).
+    loses the drag anisotropy that makes it propel (tests/test_flick.py, flagellum resistance).
     """
     lo = jnp.concatenate([jnp.zeros(1), 0.5 * ds])  # extent behind node k
     hi = jnp.concatenate([0.5 * ds, jnp.zeros(1)])  # extent ahead of node k
