@@ -27,13 +27,7 @@
    time (first call over a tiny window) apart, wall per simulated ms, steps, the ratio, and
    the accuracy change (end state, speed and motor rate of one against the other). With it,
    the resistance of the rigid hook + flagellum with per-node against uniform quadrature.
-5. One Floquet analysis (`--floquet [--quick] [--k-h K]`): the periodic orbit by
-   Newton-Krylov (`flick.periodic_orbit`) and 6 leading multipliers by Arnoldi
-   (`flick.floquet`) at one k_H, at the default resolution (`--quick`: hook 6, flagellum 6,
-   body 60): wall time of the first call (compile included) and of a second, identical
-   call (warm), Newton steps and JVP counts, against the issue's aim (5 min on 2 cores).
-   Writes benchmarks/results_flick_floquet.md (`_quick` with `--quick`).
-Writes benchmarks/results_flick.md.
+Writes benchmarks/results_flick.md. The Floquet analysis: benchmarks/flick_floquet.py.
 """
 
 from __future__ import annotations
@@ -473,11 +467,7 @@ def main():
     ap.add_argument("--profile", action="store_true", help="only the profile of one step")
     ap.add_argument("--contact", default=None, help="flick run .npz for the contact profile")
     ap.add_argument("--compare", action="store_true", help="baseline against the fast setup")
-    ap.add_argument("--floquet", action="store_true", help="one Floquet analysis at one k_H")
-    ap.add_argument("--k-h", type=float, default=0.4, help="k_H of --floquet")
     args = ap.parse_args()
-    if args.floquet:
-        return main_floquet(args)
     if args.compare:
         return main_compare(args)
     if args.profile:
@@ -576,56 +566,6 @@ def main_profile(args):
     head = path.read_text().split(PROFILE_HEADER)[0].rstrip() + "\n\n" if path.exists() else ""
     path.write_text(head + "\n".join(lines))
     print(f"wrote the profile section of {path}")
-
-
-def main_floquet(args):
-    """One Floquet analysis, orbit + 6 multipliers, cold and warm (module doc, 5)."""
-    res = (6, 6, 60) if args.quick else F.RESOLUTIONS["default"]
-    model = F.with_k_h(F.flick_swimmer(n_hook=res[0], n_flagellum=res[1], n_body=res[2]), args.k_h)
-    load = os.getloadavg()[0]
-    rows = []
-    guess = None
-    for label in ("first call (compile included)", "second call (warm)"):
-        t0 = time.perf_counter()
-        orbit = F.periodic_orbit(model, guess=guess)
-        t1 = time.perf_counter()
-        fl = F.floquet(model, orbit=orbit)
-        fl.multipliers.block_until_ready()
-        t2 = time.perf_counter()
-        rows.append((label, t1 - t0, t2 - t1, orbit, fl))
-        print(label, f"orbit {t1 - t0:.1f} s, Arnoldi {t2 - t1:.1f} s", flush=True)
-        guess = jnp.asarray(orbit.state)
-    _, _, _, orbit, fl = rows[-1]
-    lines = [
-        "# Floquet analysis of the coupled swimmer (`flick.periodic_orbit`, `flick.floquet`)",
-        "",
-        f"`python benchmarks/flick.py --floquet{' --quick' if args.quick else ''} --k-h "
-        f"{args.k_h}`, 2 CPU cores, float64, load average {load:.1f} at the start. Resolution:"
-        f" hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; 32 ROS2 steps per"
-        " revolution, Arnoldi dimension 30. The warm call starts Newton from the orbit of"
-        " the first (fewer Newton steps); the first starts from a 1 ms `simulate` run.",
-        "",
-        "| call | orbit (s) | Newton steps | JVPs (GMRES) | residual | Arnoldi (s) | JVPs |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    for label, t_orb, t_arn, o, f in rows:
-        lines.append(
-            f"| {label} | {t_orb:.1f} | {int(o.newton_steps)} | {int(o.jvps)} | "
-            f"{float(o.residual):.1e} | {t_arn:.1f} | {int(f.krylov_steps)} |"
-        )
-    mult = ", ".join(f"{complex(m):.5f}" for m in np.asarray(fl.multipliers))
-    total = rows[0][1] + rows[0][2]
-    lines += [
-        "",
-        f"Period {1e3 * float(orbit.period):.4f} ms; leading multipliers {mult} (|rho| = "
-        f"{float(fl.spectral_radius):.5f}); largest Ritz residual "
-        f"{float(np.max(np.asarray(fl.ritz_residuals))):.1e}.",
-        f"One analysis from scratch: {total / 60:.1f} min (aim: 5 min at the default resolution).",
-    ]
-    name = "results_flick_floquet_quick.md" if args.quick else "results_flick_floquet.md"
-    (HERE / name).write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
-    print(f"wrote {HERE / name}")
 
 
 if __name__ == "__main__":

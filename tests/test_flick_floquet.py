@@ -103,9 +103,42 @@ def test_chart_round_trip_and_size(model, orbit):
     assert dy.shape == (n, 3) and rot.shape == (n, 3)
 
 
+def test_richardson_weights_cancel_the_leading_error_terms():
+    """The weights of P_1, P_2, P_4 (steps h, h/2, h/4) sum to 1 and cancel h^2 (level 1) and
+    h^3 (level 2): on A(h) = a + h^2 + h^3 + h^4 the level-1 error is -h^3/6 + O(h^4) and the
+    level-2 error is the h^4 term only, h^4 / 56 (closed forms)."""
+    a, h = 0.7, 0.3
+
+    def combo(level):
+        return sum(
+            w * (a + (h / k) ** 2 + (h / k) ** 3 + (h / k) ** 4)
+            for k, w in RM.RICHARDSON_WEIGHTS[level].items()
+        )
+
+    assert combo(0) - a == pytest.approx(h**2 + h**3 + h**4, rel=1e-14)
+    assert combo(1) - a == pytest.approx(-(h**3) / 6 - h**4 / 4, rel=1e-12)
+    assert combo(2) - a == pytest.approx(h**4 / 56, rel=1e-12)
+
+
+@pytest.mark.slow
+def test_richardson_map_converges_faster_in_the_step(model, orbit):
+    """From the orbit's state: the shape after one revolution of the maps with N_STEPS steps
+    per piece at levels 0, 1, 2 against the level-2 map with 4 N_STEPS steps per piece (the
+    reference): each level's error is below half of the level before (measured: the print)."""
+    chart = orbit.chart
+    u = chart.coordinates(model, orbit.state)
+    fine = RM._map_coordinates(model, chart, u, 4 * N_STEPS, 2)[0]
+    errs = [
+        float(jnp.max(jnp.abs(RM._map_coordinates(model, chart, u, N_STEPS, r)[0] - fine)))
+        for r in (0, 1, 2)
+    ]
+    print("max |P - P_ref| (nondimensional) by level:", errs)
+    assert errs[1] < 0.5 * errs[0] and errs[2] < 0.5 * errs[1]
+
+
 @pytest.fixture(scope="module")
 def multipliers(model, orbit):
-    return F.floquet(model, orbit=orbit, n_steps=N_STEPS)
+    return F.floquet(model, orbit=orbit)
 
 
 @pytest.mark.slow
@@ -210,3 +243,7 @@ def test_bad_input(model):
         F.floquet(model, krylov_dim=10_000)
     with pytest.raises(ValueError, match="k_h"):
         F.with_k_h(model, -1.0)
+    with pytest.raises(ValueError, match="richardson"):
+        F.return_map(model, F.initial_state(model), richardson=3)
+    with pytest.raises(ValueError, match="richardson"):
+        F.periodic_orbit(model, richardson=True)

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ._dynamics import initial_state, simulate, unpack
+from ._dynamics import initial_state, simulate
 from ._krylov import arnoldi, gmres
 from ._model import FlickSwimmer
 from ._return_map import (
@@ -33,6 +33,7 @@ from ._return_map import (
     _carry,
     _check_int,
     _check_model,
+    _check_richardson,
     _map_coordinates,
     _map_jvp,
     shape_chart,
@@ -51,7 +52,8 @@ class PeriodicOrbit(eqx.Module):
     `jvps` (JVPs of P in the GMRES solves); `maps` (evaluations of P without tangent);
     `converged` (residual <= tol); `period` (s, of one revolution); `displacement` (3,) m and
     `rotation` (4,) quaternion: the rigid motion of the body over one revolution, in its axes
-    at the start; `k_h` (EI / (|M_M| L_H) of the model).
+    at the start; `k_h` (EI / (|M_M| L_H) of the model); `n_steps`, `richardson` (the map
+    whose fixed point it is).
     """
 
     state: jnp.ndarray
@@ -65,9 +67,13 @@ class PeriodicOrbit(eqx.Module):
     displacement: jnp.ndarray
     rotation: jnp.ndarray
     k_h: jnp.ndarray
+    n_steps: int = eqx.field(static=True)
+    richardson: int = eqx.field(static=True)
 
 
-def _newton_krylov(model, chart, u, r, n_steps, tol, max_newton, krylov_dim, gmres_rtol):
+def _newton_krylov(
+    model, chart, u, r, n_steps, richardson, tol, max_newton, krylov_dim, gmres_rtol
+):
     """Inexact Newton from u with residual r = P(u) - u. Returns (u, |r|, steps, JVPs, maps).
 
     Stops at tol, at max_newton, or when a step no longer reduces the residual (0.9x)."""
@@ -76,11 +82,11 @@ def _newton_krylov(model, chart, u, r, n_steps, tol, max_newton, krylov_dim, gmr
     while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
 
         def matvec(d, u=u):
-            return _map_jvp(model, chart, u, jnp.asarray(d), n_steps)[1] - d
+            return _map_jvp(model, chart, u, jnp.asarray(d), n_steps, richardson)[1] - d
 
         du, k, _ = gmres(matvec, -r, krylov_dim, gmres_rtol)
         u = u + jnp.asarray(du)
-        r = _map_coordinates(model, chart, u, n_steps)[0] - u
+        r = _map_coordinates(model, chart, u, n_steps, richardson)[0] - u
         prev, res = res, float(jnp.linalg.norm(r))
         it, jvps, maps = it + 1, jvps + k, maps + 1
     return u, res, it, jvps, maps
@@ -102,6 +108,7 @@ def periodic_orbit(
     warmup: float = 1e-3,
     tilt: float = 0.0,
     n_steps: int = 32,
+    richardson: int = 0,
     tol: float = 1e-10,
     max_newton: int = 12,
     krylov_dim: int = 40,
@@ -121,6 +128,8 @@ def periodic_orbit(
       guess: none) by `simulate` and carried on to the next section.
     - `tilt` (rad): the initial hook deflection when `guess` is None.
     - `n_steps`: ROS2 steps per revolution (static int >= 4).
+    - `richardson`: extrapolation level of the map in the step, 0, 1 or 2 (`_return_map`
+      module doc: P itself, (4 P_2 - P_1) / 3, (32 P_4 - 12 P_2 + P_1) / 21).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
     - `max_newton` (>= 1), `krylov_dim` (most GMRES steps per Newton step, >= 2),
       `gmres_rtol` (relative residual of each linear solve, in (0, 1)).
@@ -132,6 +141,7 @@ def periodic_orbit(
     """
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
+    _check_richardson(richardson)
     _check_int("max_newton", max_newton, 1)
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
@@ -150,20 +160,21 @@ def periodic_orbit(
     v = _carry_to_section(model, v, n_steps)
     chart = shape_chart(model, v)
     u0 = chart.coordinates(model, v)
-    p0, _, period = _map_coordinates(model, chart, u0, n_steps)
+    p0 = _map_coordinates(model, chart, u0, n_steps, richardson)[0]
     u, res, it, jvps, maps = _newton_krylov(
         model,
         chart,
         u0,
         p0 - u0,
         int(n_steps),
+        richardson,
         float(tol),
         int(max_newton),
         min(int(krylov_dim), chart.size),
         float(gmres_rtol),
     )
     v_star = chart.state(model, u)
-    _, v_end, period = _map_coordinates(model, chart, u, n_steps)
+    _, x_end, q_end, period = _map_coordinates(model, chart, u, n_steps, richardson)
     converged = bool(res <= tol)
     if throw and not converged:
         raise RuntimeError(
@@ -180,9 +191,11 @@ def periodic_orbit(
         maps=jnp.asarray(maps + 2),
         converged=jnp.asarray(converged),
         period=period,
-        displacement=v_end[:3] * 1e-6,
-        rotation=unpack(model, v_end)[1],
+        displacement=x_end * 1e-6,
+        rotation=q_end,
         k_h=model.k_h(0.0),
+        n_steps=int(n_steps),
+        richardson=int(richardson),
     )
 
 
@@ -210,13 +223,13 @@ class FloquetResult(eqx.Module):
     k_h: jnp.ndarray
 
 
-def _ritz(model, chart, v_star, n_steps, krylov_dim, start):
+def _ritz(model, chart, v_star, n_steps, richardson, krylov_dim, start):
     """Arnoldi on JVPs of P at the orbit: (Ritz values, residual bounds, vectors, steps),
     largest modulus first."""
     u_star = chart.coordinates(model, v_star)
 
     def matvec(d):
-        return _map_jvp(model, chart, u_star, jnp.asarray(d), n_steps)[1]
+        return _map_jvp(model, chart, u_star, jnp.asarray(d), n_steps, richardson)[1]
 
     q, h, k, breakdown = arnoldi(matvec, start, krylov_dim)
     lam, y = np.linalg.eig(h[:k, :k])
@@ -233,7 +246,8 @@ def floquet(
     orbit: PeriodicOrbit | None = None,
     n_multipliers: int = 6,
     krylov_dim: int = 30,
-    n_steps: int = 32,
+    n_steps: int | None = None,
+    richardson: int | None = None,
     seed: int = 0,
     **orbit_kwargs,
 ) -> FloquetResult:
@@ -241,18 +255,31 @@ def floquet(
 
     Eigenvalues of the `krylov_dim` x `krylov_dim` Hessenberg matrix of Arnoldi on JVPs of
     the return map P at the fixed point (its chart centred there), from a random start.
-    They are the multipliers of the discrete map: `n_steps` sets how close they are to the
-    flow's, so compare two values of it (benchmarks/results_flick_floquet*.md).
+    They are the multipliers of the discrete (or extrapolated) map: `n_steps` and `richardson`
+    set how close they are to the flow's, so compare two of them
+    (benchmarks/results_flick_floquet*.md).
 
     **Arguments:** `model`; `orbit` (default: `periodic_orbit(model, n_steps=n_steps,
-    **orbit_kwargs)`); `n_multipliers` (k >= 1, < `krylov_dim`); `krylov_dim` (Arnoldi steps,
-    in [k + 1, 6N]); `n_steps` (ROS2 steps per revolution, as the orbit's); `seed` (the
-    random start vector).
+    richardson=richardson, **orbit_kwargs)`); `n_multipliers` (k >= 1, < `krylov_dim`);
+    `krylov_dim` (Arnoldi steps, in [k + 1, 6N]); `n_steps`, `richardson` (the map: default
+    the orbit's, else 32 and 0; an orbit of another map is an error); `seed` (the random
+    start vector).
     **Returns:** `FloquetResult`.
     **Raises:** `ValueError` for bad arguments.
     """
     _check_model(model)
+    if orbit is not None:
+        for name, value in (("n_steps", n_steps), ("richardson", richardson)):
+            if value is not None and value != getattr(orbit, name):
+                raise ValueError(
+                    f"{name} = {value!r} is invalid: the orbit is the fixed point of the map "
+                    f"with {name} = {getattr(orbit, name)}"
+                )
+        n_steps, richardson = orbit.n_steps, orbit.richardson
+    n_steps = 32 if n_steps is None else n_steps
+    richardson = 0 if richardson is None else richardson
     _check_int("n_steps", n_steps, 4)
+    _check_richardson(richardson)
     _check_int("n_multipliers", n_multipliers, 1)
     _check_int("krylov_dim", krylov_dim, n_multipliers + 1)
     size = 6 * (model.n_nodes - 1)
@@ -261,10 +288,12 @@ def floquet(
             f"krylov_dim = {krylov_dim} is invalid: at most the {size} shape coordinates"
         )
     if orbit is None:
-        orbit = periodic_orbit(model, n_steps=n_steps, **orbit_kwargs)
+        orbit = periodic_orbit(model, n_steps=n_steps, richardson=richardson, **orbit_kwargs)
     chart = orbit.chart
     start = np.random.default_rng(int(seed)).standard_normal(chart.size)
-    lam, resid, modes, k = _ritz(model, chart, orbit.state, int(n_steps), int(krylov_dim), start)
+    lam, resid, modes, k = _ritz(
+        model, chart, orbit.state, int(n_steps), richardson, int(krylov_dim), start
+    )
     k_out = int(n_multipliers)
     # at breakdown (the Krylov space invariant) the missing multipliers are 0 to round-off
     pad = max(0, k_out - lam.size)

@@ -33,6 +33,16 @@ c_k: equal to the rotation vector (rad) to first order, regular for |phi_k| < pi
 - Node 0, the hook base, is the joint, fixed in the motor frame (`_dynamics`): no rigid
   motion of the rod relative to the body is free. Every multiplier of P is physical.
 
+**Extrapolation in the step** (`richardson`). The map's global error in the psi step h is
+c2 h^2 + c3 h^3 + ... (ROS2 is second order), and the leading multipliers of a slow,
+oscillating mode converge slowly in `n_steps` (the stepper damps it). One compiled piece of
+`n_steps` steps over any psi interval gives the maps P_k with the revolution cut into k
+pieces (k n_steps steps); Richardson's combinations cancel the leading terms: level 1
+(4 P_2 - P_1) / 3 (error O(h^3)), level 2 (32 P_4 - 12 P_2 + P_1) / 21 (cancels h^3 too).
+The combination is itself a smooth map of the shape, so its fixed point and its Jacobian's
+eigenvalues (the orbit and multipliers) carry the higher order; comparing levels measures
+the error that remains.
+
 The orbit and its multipliers: `_floquet`; the onset k_H**: `_onset`. References:
 docs/references.md, "Coupled model, its stability".
 """
@@ -52,11 +62,18 @@ from ._dynamics import _derivs, _mats_of, _project, _rhs, pack, unpack
 from ._model import FlickSwimmer
 from ._stiffness import ConstantStiffness
 
-__all__ = ["Revolution", "ShapeChart", "shape_chart", "return_map"]
+__all__ = ["RICHARDSON_WEIGHTS", "Revolution", "ShapeChart", "shape_chart", "return_map"]
 
 _TWO_PI = 2.0 * np.pi
 #: atol that turns ros2_solve's error control off (every step accepted unless non-finite)
 _NO_CONTROL = 1e300
+#: Richardson weights {pieces k: weight of P_k} by level (module doc): level 1 cancels the h^2
+#: term of the global error, level 2 the h^3 term too
+RICHARDSON_WEIGHTS = {
+    0: {1: 1.0},
+    1: {1: -1.0 / 3.0, 2: 4.0 / 3.0},
+    2: {1: 1.0 / 21.0, 2: -12.0 / 21.0, 4: 32.0 / 21.0},
+}
 
 
 def _f64(x):
@@ -154,19 +171,39 @@ def _check_int(name, value, low):
         raise ValueError(f"{name} = {value!r} is invalid: it must be an integer >= {low}")
 
 
-def return_map(model: FlickSwimmer, v, *, n_steps: int = 32) -> Revolution:
+def _check_richardson(richardson):
+    if isinstance(richardson, bool) or richardson not in RICHARDSON_WEIGHTS:
+        raise ValueError(
+            f"richardson = {richardson!r} is invalid: it must be one of "
+            f"{sorted(RICHARDSON_WEIGHTS)} (extrapolation levels)"
+        )
+
+
+def return_map(model: FlickSwimmer, v, *, n_steps: int = 32, richardson: int = 0) -> Revolution:
     """One revolution of the coupled swimmer, motor angle psi -> psi + 2 pi (module doc).
 
     **Arguments:** `model` (constant hook stiffness, forward run), `v` (flat state, `unpack`;
-    its psi is where the revolution starts), `n_steps` (static int >= 4, ROS2 steps).
-    **Returns:** `Revolution`.
+    its psi is where the revolution starts), `n_steps` (static int >= 4, ROS2 steps),
+    `richardson` (0, 1, 2: extrapolation level in the step, module doc).
+    **Returns:** `Revolution`; with `richardson` > 0 its `state` and `period` are the
+    extrapolated ones, `states` and `times` those of the plain `n_steps` revolution.
     **Raises:** `ValueError` for bad arguments.
     """
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
+    _check_richardson(richardson)
     v = jnp.asarray(v, float)
     _, states, times = _carry(model, v, v[7] + _TWO_PI, n_steps)
-    return Revolution(states[-1], times[-1], states, times)
+    if richardson == 0:
+        return Revolution(states[-1], times[-1], states, times)
+    chart = shape_chart(model, v)
+    p, x, q, period = _map_coordinates(
+        model, chart, chart.coordinates(model, v), n_steps, richardson
+    )
+    xo, qb = v[:3], unpack(model, v)[1]
+    end = chart.state(model, p, v[7] + _TWO_PI)
+    end = end.at[:3].set(xo + qrotate(qb, x)).at[3:7].set(qmul(qb, q))
+    return Revolution(end, period, states, times)
 
 
 def _carry(model, v, psi1, n_steps):
@@ -250,19 +287,43 @@ def _revolution_jvp_impl(model, chart, u, du, psi0, psi1, n_steps):
 _revolution_jvp = jax.jit(_revolution_jvp_impl, static_argnames=("n_steps",))
 
 
-def _map_jvp(model, chart, u, du, n_steps):
-    """(P(u), DP(u) du) with the section psi = 0 -> 2 pi."""
-    (p, _), dp = _revolution_jvp(model, chart, u, du, _f64(0.0), _f64(_TWO_PI), n_steps)
-    return p, dp
+def _pieces_jvp(model, chart, u, du, n_steps, pieces):
+    """P_k (k = `pieces` equal psi intervals of `n_steps` steps, one compiled piece) from the
+    section psi = 0 and its tangent: (P_k(u), DP_k du, body displacement (3,) and rotation (4,)
+    over the revolution in its axes at the start, period)."""
+    x, q, period = jnp.zeros(3), jnp.array([1.0, 0.0, 0.0, 0.0]), 0.0
+    for k in range(pieces):
+        psi0, psi1 = _f64(_TWO_PI * k / pieces), _f64(_TWO_PI * (k + 1) / pieces)
+        (u, (states, times)), du = _revolution_jvp(model, chart, u, du, psi0, psi1, n_steps)
+        _check_forward(times)
+        x, q = x + qrotate(q, states[-1, :3]), qmul(q, states[-1, 3:7])
+        period = period + times[-1]
+    return u, du, x, q, period
 
 
-def _map_coordinates(model, chart, u, n_steps):
-    """(P(u), flat end state, period) by the compiled revolution."""
-    (p, (states, times)), _ = _revolution_jvp(
-        model, chart, u, jnp.zeros_like(u), _f64(0.0), _f64(_TWO_PI), int(n_steps)
+def _extrapolated_jvp(model, chart, u, du, n_steps, richardson):
+    """The Richardson combination (`RICHARDSON_WEIGHTS`) of the P_k, of their tangents, body
+    motions (the rotation renormalized) and periods."""
+    out = None
+    for pieces, w in RICHARDSON_WEIGHTS[richardson].items():
+        part = _pieces_jvp(model, chart, u, du, n_steps, pieces)
+        out = [w * a for a in part] if out is None else [o + w * a for o, a in zip(out, part)]
+    p, dp, x, q, period = out
+    return p, dp, x, qnormalize(q), period
+
+
+def _map_jvp(model, chart, u, du, n_steps, richardson=0):
+    """(P(u), DP(u) du) with the section psi = 0 -> 2 pi (extrapolated at `richardson`)."""
+    return _extrapolated_jvp(model, chart, u, du, int(n_steps), richardson)[:2]
+
+
+def _map_coordinates(model, chart, u, n_steps, richardson=0):
+    """(P(u), body displacement (3,) and rotation (4,) over the revolution in its axes at the
+    start, period) by the compiled revolution (extrapolated at `richardson`)."""
+    p, _, x, q, period = _extrapolated_jvp(
+        model, chart, u, jnp.zeros_like(u), int(n_steps), richardson
     )
-    _check_forward(times)
-    return p, states[-1], times[-1]
+    return p, x, q, period
 
 
 def _check_forward(times):

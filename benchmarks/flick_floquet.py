@@ -1,0 +1,151 @@
+"""Benchmark and convergence study of the coupled swimmer's Floquet analysis (jaxflick.flick).
+
+    python benchmarks/flick_floquet.py [--quick] [--k-h K]
+    python benchmarks/flick_floquet.py --convergence [--quick] [--k-h K]
+
+1. One analysis (default): the periodic orbit by Newton-Krylov (`flick.periodic_orbit`) and
+   6 leading multipliers by Arnoldi (`flick.floquet`) at one k_H, at the default resolution
+   (`--quick`: hook 6, flagellum 6, body 60): wall time of the first call (compile included)
+   and of a second, identical call (warm), Newton steps and JVP counts, against the aim of
+   5 min on 2 cores. Writes results_flick_floquet.md (`_quick` with `--quick`).
+2. Convergence in the step (`--convergence`): the leading multiplier and the period of the
+   orbit for `n_steps` in `--steps` (one compiled revolution piece each) at every Richardson
+   level (0: the plain map, 1, 2; `flick.return_map`), each orbit started from the one
+   before. The level-2 value at the largest `n_steps` is the reference of the error column.
+   Writes results_flick_floquet_convergence.md (`_quick` with `--quick`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+
+import jaxflick  # noqa: F401
+from jaxflick import flick as F
+
+HERE = Path(__file__).resolve().parent
+QUICK = (6, 6, 60)
+
+
+def _model(args):
+    res = QUICK if args.quick else F.RESOLUTIONS["default"]
+    m = F.flick_swimmer(n_hook=res[0], n_flagellum=res[1], n_body=res[2])
+    return F.with_k_h(m, args.k_h), res
+
+
+def main_analysis(args):
+    """One Floquet analysis, orbit + 6 multipliers, cold and warm (module doc, 1)."""
+    model, res = _model(args)
+    load = os.getloadavg()[0]
+    rows = []
+    guess = None
+    for label in ("first call (compile included)", "second call (warm)"):
+        t0 = time.perf_counter()
+        orbit = F.periodic_orbit(model, guess=guess, richardson=args.richardson)
+        t1 = time.perf_counter()
+        fl = F.floquet(model, orbit=orbit)
+        fl.multipliers.block_until_ready()
+        t2 = time.perf_counter()
+        rows.append((label, t1 - t0, t2 - t1, orbit, fl))
+        print(label, f"orbit {t1 - t0:.1f} s, Arnoldi {t2 - t1:.1f} s", flush=True)
+        guess = jnp.asarray(orbit.state)
+    _, _, _, orbit, fl = rows[-1]
+    q = " --quick" if args.quick else ""
+    lines = [
+        "# Floquet analysis of the coupled swimmer (`flick.periodic_orbit`, `flick.floquet`)",
+        "",
+        f"`python benchmarks/flick_floquet.py{q} --k-h {args.k_h} --richardson "
+        f"{args.richardson}`, 2 CPU cores, float64, load average {load:.1f} at the start. "
+        f"Resolution: hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; 32 "
+        f"ROS2 steps per revolution piece, Richardson level {args.richardson}, Arnoldi "
+        "dimension 30. The warm call starts Newton from the orbit of the first (fewer Newton "
+        "steps); the first starts from a 1 ms `simulate` run.",
+        "",
+        "| call | orbit (s) | Newton steps | JVPs (GMRES) | residual | Arnoldi (s) | JVPs |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, t_orb, t_arn, o, f in rows:
+        lines.append(
+            f"| {label} | {t_orb:.1f} | {int(o.newton_steps)} | {int(o.jvps)} | "
+            f"{float(o.residual):.1e} | {t_arn:.1f} | {int(f.krylov_steps)} |"
+        )
+    mult = ", ".join(f"{complex(m):.5f}" for m in np.asarray(fl.multipliers))
+    total = rows[0][1] + rows[0][2]
+    lines += [
+        "",
+        f"Period {1e3 * float(orbit.period):.4f} ms; leading multipliers {mult} (|rho| = "
+        f"{float(fl.spectral_radius):.5f}); largest Ritz residual "
+        f"{float(np.max(np.asarray(fl.ritz_residuals))):.1e}.",
+        f"One analysis from scratch: {total / 60:.1f} min (aim: 5 min at the default resolution).",
+    ]
+    name = "results_flick_floquet_quick.md" if args.quick else "results_flick_floquet.md"
+    (HERE / name).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {HERE / name}")
+
+
+def main_convergence(args):
+    """Leading multiplier and period against n_steps and the Richardson level (module doc, 2)."""
+    model, res = _model(args)
+    load = os.getloadavg()[0]
+    rows, guess = [], None
+    for n in args.steps:
+        for level in (0, 1, 2):
+            t0 = time.perf_counter()
+            kw = dict(guess=guess, warmup=0.0) if guess is not None else {}
+            orbit = F.periodic_orbit(model, n_steps=n, richardson=level, **kw)
+            fl = F.floquet(model, orbit=orbit)
+            wall = time.perf_counter() - t0
+            lead = complex(np.asarray(fl.multipliers)[0])
+            rows.append((n, level, lead, float(orbit.period), wall, int(orbit.jvps), fl))
+            print(n, level, f"{lead:.6f} |rho| {abs(lead):.6f} {wall:.0f} s", flush=True)
+            guess = jnp.asarray(orbit.state)
+    ref = rows[-1][2]
+    q = " --quick" if args.quick else ""
+    steps = " ".join(str(n) for n in args.steps)
+    lines = [
+        "# Convergence of the coupled swimmer's Floquet multipliers in the step",
+        "",
+        f"`python benchmarks/flick_floquet.py --convergence{q} --k-h {args.k_h} --steps "
+        f"{steps}`, 2 CPU cores, float64, load average {load:.1f} at the start. Resolution: "
+        f"hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points. Level 0 is the "
+        "plain map of n_steps ROS2 steps per revolution; level 1 (4 P_2 - P_1) / 3 and "
+        "level 2 (32 P_4 - 12 P_2 + P_1) / 21, P_k the revolution in k pieces of n_steps "
+        "steps (`flick.return_map`). Error: |rho - rho_ref|, rho_ref the level-2 value at "
+        f"n_steps = {args.steps[-1]}. Wall: orbit (Newton-Krylov) + Arnoldi, compile included "
+        "in the first row of each n_steps.",
+        "",
+        "| n_steps | level | leading multiplier | abs | angle (rad) | error vs ref | period (ms)"
+        " | JVPs (orbit) | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for n, level, lead, period, wall, jvps, _ in rows:
+        lines.append(
+            f"| {n} | {level} | {lead.real:.6f} {lead.imag:+.6f}i | {abs(lead):.6f} | "
+            f"{abs(np.angle(lead)):.5f} | {abs(lead - ref):.1e} | {1e3 * period:.6f} | {jvps} "
+            f"| {wall:.0f} |"
+        )
+    name = "results_flick_floquet_convergence" + ("_quick" if args.quick else "") + ".md"
+    (HERE / name).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {HERE / name}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small resolution (6, 6, 60)")
+    ap.add_argument("--k-h", type=float, default=0.5, help="k_H of the analysis")
+    ap.add_argument("--richardson", type=int, default=0, help="level of the single analysis")
+    ap.add_argument("--convergence", action="store_true", help="study in n_steps and level")
+    ap.add_argument("--steps", type=int, nargs="+", default=[16, 24], help="n_steps values")
+    args = ap.parse_args()
+    return main_convergence(args) if args.convergence else main_analysis(args)
+
+
+if __name__ == "__main__":
+    main()
