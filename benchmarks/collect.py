@@ -10,6 +10,8 @@ ORDER = (
     "rod",
     "helix",
     "flick",
+    "flick_floquet",
+    "flick_floquet_convergence",
     "sweep",
     "fit_recovery",
     "peers",
@@ -33,13 +35,15 @@ def main():
     parts = [HEADER]
     for area in ORDER:
         path = HERE / f"results_{area}.md"
+        if not path.exists():  # a --quick run only
+            path = HERE / f"results_{area}_quick.md"
         if path.exists():
             text = path.read_text().strip()
             # demote the file's own title one level
             text = "\n".join("#" + ln if ln.startswith("#") else ln for ln in text.splitlines())
             parts.append(text + "\n\n")
         else:
-            parts.append(f"## {area}\n\nNot run yet: `python benchmarks/{area}.py`.\n\n")
+            parts.append(f"## {area}\n\nNot run yet (`benchmarks/run_all.sh`).\n\n")
     (HERE / "README.md").write_text("".join(parts).rstrip() + "\n")
     print(f"wrote {HERE / 'README.md'}")
 

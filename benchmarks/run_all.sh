@@ -3,7 +3,7 @@
 # results_<area>.md tables each script writes. Usage: bash benchmarks/run_all.sh [--quick]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for b in hook stokes swim rod flick sweep fit_recovery compilation; do
+for b in hook stokes swim rod flick flick_floquet sweep fit_recovery compilation; do
   echo "== benchmarks/$b.py $*"
   python "benchmarks/$b.py" "$@"
 done
