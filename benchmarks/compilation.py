@@ -3,7 +3,11 @@
 Each command runs three times as its own process, all sharing one warm array cache (so the
 resistance matrices and runs are not recomputed and only compilation differs): with the
 compilation cache disabled, then with an empty compilation cache (cold: compiles and stores),
-then again (warm: loads the compiled code). Wall time of each process, and cold / warm.
+then again (warm: loads the compiled code). Wall time of each process, and cold / warm; and
+where a process's time goes, from JAX's own monitoring events recorded in it: XLA compilation
+(`backend_compile_duration`), lowering to MLIR (`jaxpr_to_mlir_module_duration`), tracing
+(`jaxpr_trace_duration`, summed over every traced function, so a function traced inside
+another counts in both) and the compile time the cache reports as saved.
 
 Usage: python benchmarks/compilation.py [--quick]
 """
@@ -11,6 +15,7 @@ Usage: python benchmarks/compilation.py [--quick]
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -37,18 +42,51 @@ COMMANDS = {
 }
 
 
-def _run(args, env) -> float:
+EVENTS = {
+    "/jax/core/compile/backend_compile_duration": "compile",
+    "/jax/core/compile/jaxpr_to_mlir_module_duration": "lower",
+    "/jax/core/compile/jaxpr_trace_duration": "trace",
+    "/jax/compilation_cache/compile_time_saved_sec": "saved",
+}
+
+
+def _child(cli_args) -> None:
+    """Run the CLI in this process, summing JAX's duration events into $BREAKDOWN_JSON."""
+    import jax
+
+    totals = dict.fromkeys(EVENTS.values(), 0.0)
+
+    def listen(event, duration, **_):
+        if event in EVENTS:
+            totals[EVENTS[event]] += duration
+
+    jax.monitoring.register_event_duration_secs_listener(listen)
+    from jaxflick import cli
+
+    code = cli.main(cli_args)
+    Path(os.environ["BREAKDOWN_JSON"]).write_text(json.dumps(totals))
+    sys.exit(code)
+
+
+def _run(args, env) -> tuple[float, dict]:
+    out = Path(env["JAXFLICK_CACHE"]).parent / "breakdown.json"
     t0 = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-m", "jaxflick.cli", *args],
-        env=env,
+        [sys.executable, __file__, "--child", *args],
+        env=dict(env, BREAKDOWN_JSON=str(out)),
         check=True,
         stdout=subprocess.DEVNULL,
     )
-    return time.perf_counter() - t0
+    return time.perf_counter() - t0, json.loads(out.read_text())
+
+
+def _parts(b) -> str:
+    return f"{b['compile']:.1f} / {b['lower']:.1f} / {b['trace']:.1f}"
 
 
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "--child":
+        return _child(sys.argv[2:])
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="the stability command only")
     args = parser.parse_args()
@@ -59,15 +97,17 @@ def main():
         base.pop("JAX_COMPILATION_CACHE_DIR", None)
         for name in names:
             cmd = COMMANDS[name]
-            off = _run(cmd, dict(base, JAXFLICK_COMPILATION_CACHE="off"))  # also warms arrays
-            off = _run(cmd, dict(base, JAXFLICK_COMPILATION_CACHE="off"))
+            off_env = dict(base, JAXFLICK_COMPILATION_CACHE="off")
+            _run(cmd, off_env)  # warms the array cache
+            off, b_off = _run(cmd, off_env)
             env = dict(base, JAXFLICK_COMPILATION_CACHE=str(Path(tmp) / f"xla-{name}"))
-            cold = _run(cmd, env)
-            warm = _run(cmd, env)
-            rows.append((name, off, cold, warm))
+            cold, b_cold = _run(cmd, env)
+            warm, b_warm = _run(cmd, env)
+            rows.append((name, off, cold, warm, b_off, b_cold, b_warm))
             print(
                 f"{name}: disabled {off:.1f} s, cold {cold:.1f} s, warm {warm:.1f} s, "
-                f"cold / warm {cold / warm:.2f}x",
+                f"cold / warm {cold / warm:.2f}x; compile / lower / trace (s): disabled "
+                f"{_parts(b_off)}, cold {_parts(b_cold)}, warm {_parts(b_warm)}",
                 flush=True,
             )
     lines = [
@@ -80,10 +120,24 @@ def main():
         "| command | cache disabled (s) | cold cache (s) | warm cache (s) | cold / warm |",
         "|---|---|---|---|---|",
     ]
-    for name, off, cold, warm in rows:
+    for name, off, cold, warm, *_ in rows:
         lines.append(
             f"| `jaxflick {' '.join(COMMANDS[name])}` | {off:.1f} | {cold:.1f} | "
             f"{warm:.1f} | {cold / warm:.2f}x |"
+        )
+    lines += [
+        "",
+        "Where each process's time goes (JAX's monitoring events, module doc): XLA compile / "
+        "lowering to MLIR / tracing (summed over nested traces), seconds; and the compile time "
+        "the warm cache reports as saved.",
+        "",
+        "| command | disabled | cold | warm | saved (warm) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, _, _, _, b_off, b_cold, b_warm in rows:
+        lines.append(
+            f"| `{name}` | {_parts(b_off)} | {_parts(b_cold)} | {_parts(b_warm)} | "
+            f"{b_warm['saved']:.1f} |"
         )
     (HERE / "results_compilation.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {HERE / 'results_compilation.md'}")
