@@ -173,6 +173,7 @@ def _flick_table(tmp_path):
     return path
 
 
+@pytest.mark.validation
 def test_fit_command_with_a_flick_column(tmp_path, capsys):
     """End to end on a table in the schema with a flick column: flicks in both phases, so
     both stiffnesses come out as values with intervals (Euler criterion: no k_H* needed)."""

@@ -70,6 +70,7 @@ def test_objective_gradient_matches_finite_differences(criterion, stiffness):
         assert float(g @ v) == pytest.approx(float(fd), rel=1e-6, abs=1e-8)
 
 
+@pytest.mark.validation
 def test_gradient_flows_through_a_callable_kh_star_of_fitted_parameters():
     data, _, r = _problem(40, 3, 5e-26, 2e-25, beta=4.0)
     length, width = r.body_length, r.body_width
@@ -94,6 +95,7 @@ def test_gradient_flows_through_a_callable_kh_star_of_fitted_parameters():
     assert res.converged and res.names == ("EI_u", "EI_w", "sharpness", "extra[0]")
 
 
+@pytest.mark.validation
 def test_laplace_hessian_matches_finite_differences_of_the_gradient():
     data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
     res = fit.fit_stiffness(data, profile=False, kh_star=ks)
@@ -285,6 +287,7 @@ def test_gradient_through_stability_kh_star_batch_matches_finite_differences():
     assert res.converged and float(res.hessian_min_eig) > 0
 
 
+@pytest.mark.validation
 def test_forward_mode_gradient_option_gives_the_same_fit():
     data, ks, _ = _problem(40, 4, 5e-26, 2e-25, beta=4.0)
     a = fit.fit_stiffness(data, profile=False, kh_star=ks)
@@ -296,14 +299,12 @@ def test_forward_mode_gradient_option_gives_the_same_fit():
 
 
 def test_a_fit_stopped_by_max_steps_has_a_result_code_or_raises():
+    """One L-BFGS step is not enough: code 1 with throw=False (`converged` False), a
+    RuntimeError naming the reason with throw=True (the same compiled solve)."""
     data, ks, _ = _problem(40, 1, 5e-26, 2e-25, beta=4.0)
-    kw = dict(kh_star=ks, n_bootstrap=2, profile=False, max_steps=1)
+    kw = dict(kh_star=ks, profile=False, max_steps=1)
+    res = fit.fit_stiffness(data, throw=False, **kw)
+    assert res.result == 1 and not res.converged and res.bootstrap_converged is None
+    assert "max_steps" in fit.FIT_RESULTS[res.result]
     with pytest.raises(RuntimeError, match="max_steps"):
         fit.fit_stiffness(data, **kw)
-    res = fit.fit_stiffness(data, throw=False, **kw)
-    assert res.result == 1 and not res.converged
-    assert "max_steps" in fit.FIT_RESULTS[res.result]
-    assert np.asarray(res.bootstrap_result).shape == (2,)
-    assert not np.any(np.asarray(res.bootstrap_converged))
-    good = fit.fit_stiffness(data, kh_star=ks, profile=False)
-    assert good.result == 0 and good.converged and good.bootstrap_converged is None

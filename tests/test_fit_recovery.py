@@ -90,6 +90,7 @@ def test_phase_labels_give_bounds_not_values():
     assert "measured" not in str(s)  # no comparison with the paper's EI from a fit
 
 
+@pytest.mark.validation
 def test_compare_criteria_favours_the_criterion_that_drew_the_labels():
     """Loads with force and torque varied independently over wide ranges (so that the force
     term of the Euler criterion matters: with the hook's own loads F/F_cr is small and the

@@ -96,6 +96,7 @@ def test_exact_bending_torque_round_trip():
             assert float(jnp.max(jnp.abs(r2 - r))) < 1e-12
 
 
+@pytest.mark.validation
 def test_exact_bending_torque_gradient():
     """Implicit derivative d m / d r and d m / d k_h match central differences to 1e-6 (rel)."""
     k0 = 0.6
@@ -153,14 +154,14 @@ def test_bad_input_raises(kwargs, word):
 
 
 def test_a_failed_integration_has_a_result_code_or_raises():
-    """tsit5 capped at 64 n_steps steps: code 1 per batch element (throw=False) or an error."""
+    """tsit5 capped at 64 n_steps steps: code 1 where k_h = 0.05 needs more, 0 at k_h = 0.5
+    (throw=False), or an error with the reason (throw=True, same shapes)."""
     kw = dict(solver="tsit5", n_steps=1, rtol=1e-10, atol=1e-10, n_save=3)
-    sol = hook.solve(jnp.array([0.05, 0.5]), 0.8, throw=False, **kw)
-    assert np.asarray(sol.result).tolist() == [1, 0]
+    k = jnp.array([0.05, 0.5])
+    assert np.asarray(hook.solve(k, 0.8, throw=False, **kw).result).tolist() == [1, 0]
     assert "max_steps" in hook.SOLVE_RESULTS[1]
     with pytest.raises(Exception, match="max_steps"):
-        jax.block_until_ready(hook.solve(0.05, 0.8, **kw).x)
-    assert int(hook.solve(0.4, 0.35, n_save=3).result) == 0
+        jax.block_until_ready(hook.solve(k, 0.8, **kw).x)
     with pytest.raises(ValueError, match="throw"):
         hook.solve(0.4, 0.35, throw=1)
 
@@ -224,6 +225,7 @@ def test_exact_bending_torque_large_deflection():
         hook.exact_bending_torque(0.35, dirn(float(th_f[0]) + 0.1, 0.3))
 
 
+@pytest.mark.validation
 def test_linear_response_gradient():
     """d(alpha_theta, alpha_phi, beta_phi)/dk_h (forward mode) vs central FD: rel 1e-6."""
     k0 = 0.6

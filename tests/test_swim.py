@@ -60,6 +60,7 @@ def test_rft_resistance_matches_standin_and_pushes(mats):
 
 
 # ----------------------------------------------------------------- hook torque sense
+@pytest.mark.validation
 @pytest.mark.parametrize("k_h", [0.36, 0.55, 1.0])
 @pytest.mark.parametrize("phi", [0.3, 2.0, -2.5])
 def test_linear_torque_direction_matches_exact_inverse(k_h, phi):

@@ -140,12 +140,12 @@ def balance_residual(model: FlickSwimmer, t, v):
     vanish for the free swimmer (the equations impose it; this recomputes it from the
     body point forces and the rod loads independently of the solve).
     """
-    return np.asarray(_balance(model, jnp.asarray(t), jnp.asarray(v)))
+    st = instantaneous(model, jnp.asarray(t), jnp.asarray(v))
+    return np.asarray(_balance(model, st))
 
 
 @eqx.filter_jit
-def _balance(model, t, v):
-    st = instantaneous(model, t, v)
+def _balance(model, st):
     f = body_forces(model, st.x, st.xi, st.loads)
     pts = model.body_points
     lo = st.loads

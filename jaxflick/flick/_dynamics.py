@@ -189,7 +189,8 @@ class Instant(NamedTuple):
 
 
 def instantaneous(model: FlickSwimmer, t, v, mats=None, elastic=None, contact=None) -> Instant:
-    """The swimmer's velocities and loads at time t and flat state v (module doc).
+    """The swimmer's velocities and loads at time t and flat state v (module doc), compiled
+    once per model shape.
 
     **Arguments:** `model`, `t` (s), `v` (flat state, `unpack`), optional `mats`
     (`HydroMatrices` at v's shape), `elastic` ((N+1, 6) elastic loads to use instead of the
@@ -202,6 +203,12 @@ def instantaneous(model: FlickSwimmer, t, v, mats=None, elastic=None, contact=No
     offset, which does not vanish for a stiff rod (the body speed several % low with 0.1 ms
     steps). Mean speeds and rates come from the trajectory (net displacement, motor angle
     turned)."""
+    t, v = jnp.asarray(t, float), jnp.asarray(v, float)
+    return _instantaneous_jit(model, t, v, mats, elastic, contact)
+
+
+def _instantaneous(model, t, v, mats=None, elastic=None, contact=None) -> Instant:
+    """`instantaneous` traced inline (the right-hand side's own graph)."""
     _, _, psi, y, p = unpack(model, v)
     x, q = body_frame_rod(model, psi, y, p)
     mats = hydro_matrices(model, x) if mats is None else mats
@@ -215,6 +222,9 @@ def instantaneous(model: FlickSwimmer, t, v, mats=None, elastic=None, contact=No
     return Instant(xi, psidot, loads.reshape(-1, 6), jnp.concatenate([g, m], 1), vel, x, q, mats)
 
 
+_instantaneous_jit = eqx.filter_jit(_instantaneous)
+
+
 def body_forces(model: FlickSwimmer, x, xi, loads):
     """Body surface point forces f (n_b, 3) = A_bb^{-1} (K xi - A_br L) (for diagnostics)."""
     k = rigid_modes(model.body_points, jnp.zeros(3))
@@ -224,7 +234,7 @@ def body_forces(model: FlickSwimmer, x, xi, loads):
 
 def _rhs(model, t, v, mats=None, elastic=None, contact=None):
     xo, qb, psi, y, p = unpack(model, v)
-    st = instantaneous(model, t, v, mats, elastic, contact)
+    st = _instantaneous(model, t, v, mats, elastic, contact)
     xi, psidot, vel, x = st.xi, st.psi_dot, st.velocities, st.x
     u, w = vel[:, :3], vel[:, 3:]
     uu, ww = xi[:3], xi[3:]
