@@ -6,6 +6,7 @@ results kept apart from comparisons with the paper, ranges flagged)."""
 
 import errno
 import json
+import os
 import sys
 import types
 
@@ -62,7 +63,7 @@ def test_resume_and_deterministic_summary(tmp_path, fake_stages):
 
 
 def test_a_failed_figure_write_keeps_earlier_results(tmp_path, fake_stages, monkeypatch, capsys):
-    assert cli.main(["reproduce", "--out", str(tmp_path), "--quick"]) == 0
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--quick", "--jobs", "1"]) == 0
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
     real = matplotlib.figure.Figure.savefig
 
@@ -72,7 +73,7 @@ def test_a_failed_figure_write_keeps_earlier_results(tmp_path, fake_stages, monk
         return real(self, fname, *args, **kwargs)
 
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig", full_disk)
-    assert cli.main(["reproduce", "--out", str(tmp_path), "--quick", "--force"]) == 1
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--quick", "--force", "--jobs", "1"]) == 1
     err = capsys.readouterr().err
     assert "two.png" in err and "No space left on device" in err
     after = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
@@ -92,6 +93,60 @@ def test_unwritable_out_is_a_clear_error(tmp_path, fake_stages, capsys):
 def test_unknown_stage(tmp_path, fake_stages):
     with pytest.raises(ValueError, match="unknown"):
         reproduce.reproduce(tmp_path, stages=["three"])
+    with pytest.raises(ValueError, match="jobs"):
+        reproduce.reproduce(tmp_path, jobs=0)
+    with pytest.raises(SystemExit):
+        cli.main(["reproduce", "--out", str(tmp_path), "--jobs", "x"])
+
+
+STAGE_FILE = """
+import os, time
+
+def run(out, quick):
+    if {fail}:
+        raise RuntimeError("stage {name} failed on purpose")
+    time.sleep({sleep})
+    (out / "{name}.txt").write_text(str(os.getpid()))
+    return {{"value": {value}, "timings": {{"inner_s": 0.1}}}}
+"""
+
+
+def _stage_files(folder, specs):
+    stages = []
+    for name, value, sleep, fail in specs:
+        module = f"jaxflick_test_stage_{name}"
+        text = STAGE_FILE.format(name=name, value=value, sleep=sleep, fail=fail)
+        (folder / f"{module}.py").write_text(text)
+        stages.append((name, module))
+    return tuple(stages)
+
+
+def test_stages_in_worker_processes(tmp_path, monkeypatch):
+    """jobs = 2: two stage processes at once (other pids than this one), the same summary as
+    in turn; a failing stage raises its error while the others finish and are kept."""
+    code = tmp_path / "code"
+    code.mkdir()
+    monkeypatch.syspath_prepend(str(code))
+    specs = [("a", 1.0, 0.5, False), ("b", 2.0, 0.5, False), ("c", 3.0, 0.0, False)]
+    monkeypatch.setattr(reproduce, "STAGES", _stage_files(code, specs))
+    par = reproduce.reproduce(tmp_path / "par", quick=True, jobs=2)
+    seq = reproduce.reproduce(tmp_path / "seq", quick=True, jobs=1)
+    assert (
+        par["stages"]
+        == seq["stages"]
+        == {"a": {"value": 1.0}, "b": {"value": 2.0}, "c": {"value": 3.0}}
+    )
+    assert list(par["stages"]) == ["a", "b", "c"]  # pipeline order, whatever finished first
+    pids = {(tmp_path / "par" / f"{n}.txt").read_text() for n in "abc"}
+    assert str(os.getpid()) not in pids and len(pids) == 2
+    assert (tmp_path / "seq" / "a.txt").read_text() == str(os.getpid())
+    assert "TQDM_DISABLE" not in os.environ
+    specs = [("d", 1.0, 0.0, True), ("e", 2.0, 0.5, False)]
+    monkeypatch.setattr(reproduce, "STAGES", _stage_files(code, specs))
+    with pytest.raises(RuntimeError, match="stage d failed on purpose"):
+        reproduce.reproduce(tmp_path / "fail", quick=True, jobs=2)
+    assert (tmp_path / "fail" / ".stages" / "e.json").exists()
+    assert not (tmp_path / "fail" / ".stages" / "d.json").exists()
 
 
 FIGURES = (

@@ -3,7 +3,22 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
+
+#: stages run at once by default: one worker process per core, at most two (each stage's
+#: large linear algebra already uses the cores it finds)
+DEFAULT_JOBS = max(1, min(2, os.cpu_count() or 1))
+
+
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--jobs {text!r} is invalid: it must be an integer >= 1")
+    return value
 
 
 def register(subparsers):
@@ -16,7 +31,8 @@ def register(subparsers):
             "and write the figures as PNG plus summary.json (results only, the same for the "
             "same inputs and code), timings.json and report.md into --out. Finished stages are "
             "re-used on a second call with the same code; --force redoes them. --quick runs "
-            "every stage with the same models at coarse resolutions (minutes)."
+            "every stage with the same models at coarse resolutions (minutes). The stages run "
+            "in --jobs worker processes at once."
         ),
     )
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder (results)")
@@ -30,12 +46,20 @@ def register(subparsers):
         metavar="NAME",
         help="run only these stages: hook hydrodynamics stability flexible runs flick",
     )
+    p.add_argument(
+        "--jobs",
+        type=_jobs,
+        default=DEFAULT_JOBS,
+        help=f"stages run at once, each in its own process (default {DEFAULT_JOBS}; 1: in turn)",
+    )
     p.set_defaults(func=_main)
 
 
 def _main(args: argparse.Namespace) -> int:
     from ..reproduce import reproduce
 
-    summary = reproduce(args.out, quick=args.quick, force=args.force, stages=args.stages)
+    summary = reproduce(
+        args.out, quick=args.quick, force=args.force, stages=args.stages, jobs=args.jobs
+    )
     print(f"wrote {args.out / 'summary.json'} ({len(summary['stages'])} stages)")
     return 0
