@@ -9,7 +9,7 @@ where a process's time goes, from JAX's own monitoring events recorded in it: XL
 (`jaxpr_trace_duration`, summed over every traced function, so a function traced inside
 another counts in both) and the compile time the cache reports as saved.
 
-Usage: python benchmarks/compilation.py [--quick]
+Usage: python benchmarks/compilation.py [--quick | --commands stability flick]
 """
 
 from __future__ import annotations
@@ -89,8 +89,9 @@ def main():
         return _child(sys.argv[2:])
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="the stability command only")
+    parser.add_argument("--commands", nargs="+", choices=list(COMMANDS), help="these only")
     args = parser.parse_args()
-    names = ["stability"] if args.quick else list(COMMANDS)
+    names = args.commands or (["stability"] if args.quick else list(COMMANDS))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = dict(os.environ, JAXFLICK_CACHE=str(Path(tmp) / "arrays"))
