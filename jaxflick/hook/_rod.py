@@ -58,7 +58,7 @@ PHI_SINGULAR_TOL = 1e-12
 #: reasons indexed by `HookSolution.result`; 0 = successful
 SOLVE_RESULTS = (
     "successful",
-    "max_steps reached (tsit5: raise n_steps or loosen rtol/atol)",
+    "tsit5 stopped early (max_steps reached: raise n_steps or loosen rtol/atol)",
     "non-finite state (k_h or the loads out of the solver's reach)",
 )
 
