@@ -9,9 +9,10 @@
    and of a second, identical call (warm), Newton steps and JVP counts, against the aim of
    5 min on 2 cores. Writes results_flick_floquet.md (`_quick` with `--quick`).
 2. Convergence in the step (`--convergence`): the leading multiplier and the period of the
-   orbit for `n_steps` in `--steps` (one compiled revolution piece each) at every Richardson
-   level (0: the plain map, 1, 2; `flick.return_map`), each orbit started from the one
-   before. The level-2 value at the largest `n_steps` is the reference of the error column.
+   orbit for `n_steps` in `--steps` (one compiled revolution piece each), the revolution in
+   `--pieces` pieces (n_steps x pieces steps per revolution), at the Richardson levels
+   `--levels` (0: the plain map, 1, 2; `flick.return_map`), each orbit started from the one
+   before. The last row is the reference of the error column.
    Writes results_flick_floquet_convergence.md (`_quick` with `--quick`).
 """
 
@@ -95,42 +96,48 @@ def main_convergence(args):
     load = os.getloadavg()[0]
     rows, guess = [], None
     for n in args.steps:
-        for level in (0, 1, 2):
-            t0 = time.perf_counter()
-            kw = dict(guess=guess, warmup=0.0) if guess is not None else {}
-            orbit = F.periodic_orbit(model, n_steps=n, richardson=level, **kw)
-            fl = F.floquet(model, orbit=orbit)
-            wall = time.perf_counter() - t0
-            lead = complex(np.asarray(fl.multipliers)[0])
-            rows.append((n, level, lead, float(orbit.period), wall, int(orbit.jvps), fl))
-            print(n, level, f"{lead:.6f} |rho| {abs(lead):.6f} {wall:.0f} s", flush=True)
-            guess = jnp.asarray(orbit.state)
-    ref = rows[-1][2]
+        for pieces in args.pieces:
+            for level in args.levels:
+                t0 = time.perf_counter()
+                kw = dict(guess=guess, warmup=0.0) if guess is not None else {}
+                orbit = F.periodic_orbit(model, n_steps=n, richardson=level, pieces=pieces, **kw)
+                fl = F.floquet(model, orbit=orbit)
+                wall = time.perf_counter() - t0
+                lead = complex(np.asarray(fl.multipliers)[0])
+                rows.append((n, pieces, level, lead, float(orbit.period), wall, int(orbit.jvps)))
+                print(
+                    n, pieces, level, f"{lead:.6f} |rho| {abs(lead):.6f} {wall:.0f} s", flush=True
+                )
+                guess = jnp.asarray(orbit.state)
+    ref = rows[-1][3]
     q = " --quick" if args.quick else ""
     steps = " ".join(str(n) for n in args.steps)
+    pcs = " ".join(str(n) for n in args.pieces)
+    lvs = " ".join(str(n) for n in args.levels)
     lines = [
         "# Convergence of the coupled swimmer's Floquet multipliers in the step",
         "",
         f"`python benchmarks/flick_floquet.py --convergence{q} --k-h {args.k_h} --steps "
-        f"{steps}`, 2 CPU cores, float64, load average {load:.1f} at the start. Resolution: "
+        f"{steps} --pieces {pcs} --levels {lvs}`, 2 CPU cores, float64, load average "
+        f"{load:.1f} at the start. Resolution: "
         f"hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points. Level 0 is the "
-        "plain map of n_steps ROS2 steps per revolution; level 1 (4 P_2 - P_1) / 3 and "
-        "level 2 (32 P_4 - 12 P_2 + P_1) / 21, P_k the revolution in k pieces of n_steps "
-        "steps (`flick.return_map`). Error: |rho - rho_ref|, rho_ref the level-2 value at "
-        f"n_steps = {args.steps[-1]}. Wall: orbit (Newton-Krylov) + Arnoldi, compile included "
-        "in the first row of each n_steps.",
+        "plain map P_1 of `pieces` pieces of n_steps ROS2 steps (n_steps x pieces steps per "
+        "revolution); level 1 (4 P_2 - P_1) / 3 and level 2 (32 P_4 - 12 P_2 + P_1) / 21, P_k "
+        "the revolution in k times as many pieces (`flick.return_map`). Error: |rho - "
+        "rho_ref|, rho_ref the last row. Wall: orbit (Newton-Krylov) + Arnoldi, compile "
+        "included in the first row of each n_steps.",
         "",
-        "| n_steps | level | leading multiplier | abs | angle (rad) | error vs ref | period (ms)"
-        " | JVPs (orbit) | wall (s) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| n_steps | pieces | level | leading multiplier | abs | angle (rad) | error vs ref |"
+        " period (ms) | JVPs (orbit) | wall (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for n, level, lead, period, wall, jvps, _ in rows:
+    for n, pieces, level, lead, period, wall, jvps in rows:
         lines.append(
-            f"| {n} | {level} | {lead.real:.6f} {lead.imag:+.6f}i | {abs(lead):.6f} | "
+            f"| {n} | {pieces} | {level} | {lead.real:.6f} {lead.imag:+.6f}i | {abs(lead):.6f} | "
             f"{abs(np.angle(lead)):.5f} | {abs(lead - ref):.1e} | {1e3 * period:.6f} | {jvps} "
             f"| {wall:.0f} |"
         )
-    name = "results_flick_floquet_convergence" + ("_quick" if args.quick else "") + ".md"
+    name = "results_flick_floquet_convergence" + ("_quick" if args.quick else "") + args.tag + ".md"
     (HERE / name).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {HERE / name}")
@@ -143,6 +150,9 @@ def main():
     ap.add_argument("--richardson", type=int, default=0, help="level of the single analysis")
     ap.add_argument("--convergence", action="store_true", help="study in n_steps and level")
     ap.add_argument("--steps", type=int, nargs="+", default=[16, 24], help="n_steps values")
+    ap.add_argument("--pieces", type=int, nargs="+", default=[1], help="pieces per revolution")
+    ap.add_argument("--tag", default="", help="suffix of the results file name")
+    ap.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2], help="Richardson levels")
     args = ap.parse_args()
     return main_convergence(args) if args.convergence else main_analysis(args)
 

@@ -247,3 +247,5 @@ def test_bad_input(model):
         F.return_map(model, F.initial_state(model), richardson=3)
     with pytest.raises(ValueError, match="richardson"):
         F.periodic_orbit(model, richardson=True)
+    with pytest.raises(ValueError, match="pieces"):
+        F.periodic_orbit(model, pieces=0)

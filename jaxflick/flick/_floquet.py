@@ -52,8 +52,8 @@ class PeriodicOrbit(eqx.Module):
     `jvps` (JVPs of P in the GMRES solves); `maps` (evaluations of P without tangent);
     `converged` (residual <= tol); `period` (s, of one revolution); `displacement` (3,) m and
     `rotation` (4,) quaternion: the rigid motion of the body over one revolution, in its axes
-    at the start; `k_h` (EI / (|M_M| L_H) of the model); `n_steps`, `richardson` (the map
-    whose fixed point it is).
+    at the start; `k_h` (EI / (|M_M| L_H) of the model); `n_steps`, `richardson`, `pieces`
+    (the map whose fixed point it is).
     """
 
     state: jnp.ndarray
@@ -69,11 +69,10 @@ class PeriodicOrbit(eqx.Module):
     k_h: jnp.ndarray
     n_steps: int = eqx.field(static=True)
     richardson: int = eqx.field(static=True)
+    pieces: int = eqx.field(static=True)
 
 
-def _newton_krylov(
-    model, chart, u, r, n_steps, richardson, tol, max_newton, krylov_dim, gmres_rtol
-):
+def _newton_krylov(model, chart, u, r, steps, tol, max_newton, krylov_dim, gmres_rtol):
     """Inexact Newton from u with residual r = P(u) - u. Returns (u, |r|, steps, JVPs, maps).
 
     Stops at tol, at max_newton, or when a step no longer reduces the residual (0.9x)."""
@@ -82,11 +81,11 @@ def _newton_krylov(
     while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
 
         def matvec(d, u=u):
-            return _map_jvp(model, chart, u, jnp.asarray(d), n_steps, richardson)[1] - d
+            return _map_jvp(model, chart, u, jnp.asarray(d), *steps)[1] - d
 
         du, k, _ = gmres(matvec, -r, krylov_dim, gmres_rtol)
         u = u + jnp.asarray(du)
-        r = _map_coordinates(model, chart, u, n_steps, richardson)[0] - u
+        r = _map_coordinates(model, chart, u, *steps)[0] - u
         prev, res = res, float(jnp.linalg.norm(r))
         it, jvps, maps = it + 1, jvps + k, maps + 1
     return u, res, it, jvps, maps
@@ -109,6 +108,7 @@ def periodic_orbit(
     tilt: float = 0.0,
     n_steps: int = 32,
     richardson: int = 0,
+    pieces: int = 1,
     tol: float = 1e-10,
     max_newton: int = 12,
     krylov_dim: int = 40,
@@ -130,6 +130,8 @@ def periodic_orbit(
     - `n_steps`: ROS2 steps per revolution (static int >= 4).
     - `richardson`: extrapolation level of the map in the step, 0, 1 or 2 (`_return_map`
       module doc: P itself, (4 P_2 - P_1) / 3, (32 P_4 - 12 P_2 + P_1) / 21).
+    - `pieces`: the revolution in that many pieces of `n_steps` steps (int >= 1; the map of
+      `n_steps` x `pieces` steps from one compiled piece).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
     - `max_newton` (>= 1), `krylov_dim` (most GMRES steps per Newton step, >= 2),
       `gmres_rtol` (relative residual of each linear solve, in (0, 1)).
@@ -142,6 +144,7 @@ def periodic_orbit(
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
     _check_richardson(richardson)
+    _check_int("pieces", pieces, 1)
     _check_int("max_newton", max_newton, 1)
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
@@ -160,21 +163,21 @@ def periodic_orbit(
     v = _carry_to_section(model, v, n_steps)
     chart = shape_chart(model, v)
     u0 = chart.coordinates(model, v)
-    p0 = _map_coordinates(model, chart, u0, n_steps, richardson)[0]
+    steps = (int(n_steps), richardson, int(pieces))
+    p0 = _map_coordinates(model, chart, u0, *steps)[0]
     u, res, it, jvps, maps = _newton_krylov(
         model,
         chart,
         u0,
         p0 - u0,
-        int(n_steps),
-        richardson,
+        steps,
         float(tol),
         int(max_newton),
         min(int(krylov_dim), chart.size),
         float(gmres_rtol),
     )
     v_star = chart.state(model, u)
-    _, x_end, q_end, period = _map_coordinates(model, chart, u, n_steps, richardson)
+    _, x_end, q_end, period = _map_coordinates(model, chart, u, *steps)
     converged = bool(res <= tol)
     if throw and not converged:
         raise RuntimeError(
@@ -196,6 +199,7 @@ def periodic_orbit(
         k_h=model.k_h(0.0),
         n_steps=int(n_steps),
         richardson=int(richardson),
+        pieces=int(pieces),
     )
 
 
@@ -223,13 +227,13 @@ class FloquetResult(eqx.Module):
     k_h: jnp.ndarray
 
 
-def _ritz(model, chart, v_star, n_steps, richardson, krylov_dim, start):
+def _ritz(model, chart, v_star, steps, krylov_dim, start):
     """Arnoldi on JVPs of P at the orbit: (Ritz values, residual bounds, vectors, steps),
     largest modulus first."""
     u_star = chart.coordinates(model, v_star)
 
     def matvec(d):
-        return _map_jvp(model, chart, u_star, jnp.asarray(d), n_steps, richardson)[1]
+        return _map_jvp(model, chart, u_star, jnp.asarray(d), *steps)[1]
 
     q, h, k, breakdown = arnoldi(matvec, start, krylov_dim)
     lam, y = np.linalg.eig(h[:k, :k])
@@ -248,6 +252,7 @@ def floquet(
     krylov_dim: int = 30,
     n_steps: int | None = None,
     richardson: int | None = None,
+    pieces: int | None = None,
     seed: int = 0,
     **orbit_kwargs,
 ) -> FloquetResult:
@@ -260,26 +265,28 @@ def floquet(
     (benchmarks/results_flick_floquet*.md).
 
     **Arguments:** `model`; `orbit` (default: `periodic_orbit(model, n_steps=n_steps,
-    richardson=richardson, **orbit_kwargs)`); `n_multipliers` (k >= 1, < `krylov_dim`);
-    `krylov_dim` (Arnoldi steps, in [k + 1, 6N]); `n_steps`, `richardson` (the map: default
-    the orbit's, else 32 and 0; an orbit of another map is an error); `seed` (the random
-    start vector).
+    richardson=richardson, pieces=pieces, **orbit_kwargs)`); `n_multipliers` (k >= 1,
+    < `krylov_dim`); `krylov_dim` (Arnoldi steps, in [k + 1, 6N]); `n_steps`, `richardson`,
+    `pieces` (the map: default the orbit's, else 32, 0, 1; an orbit of another map is an
+    error); `seed` (the random start vector).
     **Returns:** `FloquetResult`.
     **Raises:** `ValueError` for bad arguments.
     """
     _check_model(model)
     if orbit is not None:
-        for name, value in (("n_steps", n_steps), ("richardson", richardson)):
+        for name, value in (("n_steps", n_steps), ("richardson", richardson), ("pieces", pieces)):
             if value is not None and value != getattr(orbit, name):
                 raise ValueError(
                     f"{name} = {value!r} is invalid: the orbit is the fixed point of the map "
                     f"with {name} = {getattr(orbit, name)}"
                 )
-        n_steps, richardson = orbit.n_steps, orbit.richardson
+        n_steps, richardson, pieces = orbit.n_steps, orbit.richardson, orbit.pieces
     n_steps = 32 if n_steps is None else n_steps
     richardson = 0 if richardson is None else richardson
+    pieces = 1 if pieces is None else pieces
     _check_int("n_steps", n_steps, 4)
     _check_richardson(richardson)
+    _check_int("pieces", pieces, 1)
     _check_int("n_multipliers", n_multipliers, 1)
     _check_int("krylov_dim", krylov_dim, n_multipliers + 1)
     size = 6 * (model.n_nodes - 1)
@@ -288,12 +295,13 @@ def floquet(
             f"krylov_dim = {krylov_dim} is invalid: at most the {size} shape coordinates"
         )
     if orbit is None:
-        orbit = periodic_orbit(model, n_steps=n_steps, richardson=richardson, **orbit_kwargs)
+        orbit = periodic_orbit(
+            model, n_steps=n_steps, richardson=richardson, pieces=pieces, **orbit_kwargs
+        )
     chart = orbit.chart
     start = np.random.default_rng(int(seed)).standard_normal(chart.size)
-    lam, resid, modes, k = _ritz(
-        model, chart, orbit.state, int(n_steps), richardson, int(krylov_dim), start
-    )
+    steps = (int(n_steps), richardson, int(pieces))
+    lam, resid, modes, k = _ritz(model, chart, orbit.state, steps, int(krylov_dim), start)
     k_out = int(n_multipliers)
     # at breakdown (the Krylov space invariant) the missing multipliers are 0 to round-off
     pad = max(0, k_out - lam.size)

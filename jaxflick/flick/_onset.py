@@ -68,6 +68,7 @@ def critical_kh(
     krylov_dim: int = 30,
     n_steps: int = 32,
     richardson: int = 0,
+    pieces: int = 1,
     **orbit_kwargs,
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
@@ -84,7 +85,8 @@ def critical_kh(
     **Arguments:** `model` (template: its hook EI is replaced, `with_k_h`); `k_range` (lo,
     hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
     (stop when the bracket or the step is below k_tol x k_H); `max_iterations`;
-    `n_multipliers`, `krylov_dim`, `n_steps`, `richardson` as `floquet`; `orbit_kwargs` for
+    `n_multipliers`, `krylov_dim`, `n_steps`, `richardson`, `pieces` as `floquet`;
+    `orbit_kwargs` for
     `periodic_orbit`.
     **Returns:** `CriticalResult`.
     **Raises:** `ValueError` for bad arguments or no sign change of g over `k_range`;
@@ -104,7 +106,9 @@ def critical_kh(
         # orbit of another k_H carries another static hook twist, and the map from it alone
         # meets psi_dot < 0 while that twist settles
         m = with_k_h(model, k)
-        orbit = periodic_orbit(m, n_steps=n_steps, richardson=richardson, **orbit_kwargs)
+        orbit = periodic_orbit(
+            m, n_steps=n_steps, richardson=richardson, pieces=pieces, **orbit_kwargs
+        )
         fl = floquet(m, n_multipliers=n_multipliers, krylov_dim=krylov_dim, orbit=orbit)
         done[k] = fl
         return float(fl.spectral_radius) - 1.0

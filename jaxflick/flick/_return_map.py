@@ -179,27 +179,30 @@ def _check_richardson(richardson):
         )
 
 
-def return_map(model: FlickSwimmer, v, *, n_steps: int = 32, richardson: int = 0) -> Revolution:
+def return_map(
+    model: FlickSwimmer, v, *, n_steps: int = 32, richardson: int = 0, pieces: int = 1
+) -> Revolution:
     """One revolution of the coupled swimmer, motor angle psi -> psi + 2 pi (module doc).
 
     **Arguments:** `model` (constant hook stiffness, forward run), `v` (flat state, `unpack`;
     its psi is where the revolution starts), `n_steps` (static int >= 4, ROS2 steps),
-    `richardson` (0, 1, 2: extrapolation level in the step, module doc).
-    **Returns:** `Revolution`; with `richardson` > 0 its `state` and `period` are the
-    extrapolated ones, `states` and `times` those of the plain `n_steps` revolution.
+    `richardson` (0, 1, 2: extrapolation level in the step, module doc), `pieces` (int >= 1:
+    the revolution in that many pieces of `n_steps` steps, one compiled piece).
+    **Returns:** `Revolution`; with `richardson` > 0 or `pieces` > 1 its `state` and `period`
+    are those of that map, `states` and `times` those of the plain `n_steps` revolution.
     **Raises:** `ValueError` for bad arguments.
     """
     _check_model(model)
     _check_int("n_steps", n_steps, 4)
     _check_richardson(richardson)
+    _check_int("pieces", pieces, 1)
     v = jnp.asarray(v, float)
     _, states, times = _carry(model, v, v[7] + _TWO_PI, n_steps)
-    if richardson == 0:
+    if richardson == 0 and pieces == 1:
         return Revolution(states[-1], times[-1], states, times)
     chart = shape_chart(model, v)
-    p, x, q, period = _map_coordinates(
-        model, chart, chart.coordinates(model, v), n_steps, richardson
-    )
+    u = chart.coordinates(model, v)
+    p, x, q, period = _map_coordinates(model, chart, u, n_steps, richardson, pieces)
     xo, qb = v[:3], unpack(model, v)[1]
     end = chart.state(model, p, v[7] + _TWO_PI)
     end = end.at[:3].set(xo + qrotate(qb, x)).at[3:7].set(qmul(qb, q))
@@ -301,27 +304,28 @@ def _pieces_jvp(model, chart, u, du, n_steps, pieces):
     return u, du, x, q, period
 
 
-def _extrapolated_jvp(model, chart, u, du, n_steps, richardson):
-    """The Richardson combination (`RICHARDSON_WEIGHTS`) of the P_k, of their tangents, body
-    motions (the rotation renormalized) and periods."""
+def _extrapolated_jvp(model, chart, u, du, n_steps, richardson, pieces=1):
+    """The Richardson combination (`RICHARDSON_WEIGHTS`) of the maps with `pieces` x k pieces,
+    of their tangents, body motions (the rotation renormalized) and periods."""
     out = None
-    for pieces, w in RICHARDSON_WEIGHTS[richardson].items():
-        part = _pieces_jvp(model, chart, u, du, n_steps, pieces)
+    for k, w in RICHARDSON_WEIGHTS[richardson].items():
+        part = _pieces_jvp(model, chart, u, du, n_steps, pieces * k)
         out = [w * a for a in part] if out is None else [o + w * a for o, a in zip(out, part)]
     p, dp, x, q, period = out
     return p, dp, x, qnormalize(q), period
 
 
-def _map_jvp(model, chart, u, du, n_steps, richardson=0):
-    """(P(u), DP(u) du) with the section psi = 0 -> 2 pi (extrapolated at `richardson`)."""
-    return _extrapolated_jvp(model, chart, u, du, int(n_steps), richardson)[:2]
+def _map_jvp(model, chart, u, du, n_steps, richardson=0, pieces=1):
+    """(P(u), DP(u) du) with the section psi = 0 -> 2 pi (in `pieces` pieces of `n_steps`
+    steps, extrapolated at `richardson`)."""
+    return _extrapolated_jvp(model, chart, u, du, int(n_steps), richardson, pieces)[:2]
 
 
-def _map_coordinates(model, chart, u, n_steps, richardson=0):
+def _map_coordinates(model, chart, u, n_steps, richardson=0, pieces=1):
     """(P(u), body displacement (3,) and rotation (4,) over the revolution in its axes at the
-    start, period) by the compiled revolution (extrapolated at `richardson`)."""
+    start, period) by the compiled revolution piece (`pieces`, `richardson` as `_map_jvp`)."""
     p, _, x, q, period = _extrapolated_jvp(
-        model, chart, u, jnp.zeros_like(u), int(n_steps), richardson
+        model, chart, u, jnp.zeros_like(u), int(n_steps), richardson, pieces
     )
     return p, x, q, period
 
