@@ -45,16 +45,15 @@ from pathlib import Path  # noqa: E402
 import equinox as eqx  # noqa: E402
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
-import jax.scipy.linalg as jsl  # noqa: E402
 import numpy as np  # noqa: E402
+from _flick_profile import PROFILE_HEADER, profile, profile_lines  # noqa: E402
 
 import jaxflick  # noqa: E402, F401
 from jaxflick import flick as F  # noqa: E402
 from jaxflick.flick import _dynamics as D  # noqa: E402
-from jaxflick.flick._model import contact_energy, contact_forces  # noqa: E402
+from jaxflick.flick._model import contact_energy  # noqa: E402
 from jaxflick.params import HOOK_LENGTH, Motor  # noqa: E402
 from jaxflick.rod import sub_points  # noqa: E402
-from jaxflick.rod._stepper import GAMMA  # noqa: E402
 from jaxflick.stokes import rigid_node_modes  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -150,168 +149,6 @@ def bench_run(model, window, n_save):
     compile_t = time.perf_counter() - t
     sol = F.simulate(model, ts, chunk=1)
     return dict(compile=compile_t, wall=sol.wall_time, steps=sol.num_steps, window=window)
-
-
-PROFILE_HEADER = "## Profile of one step"
-
-
-def _timed(f, *args, reps=5):
-    """(first call incl. compile, median of `reps` warm calls) in seconds."""
-    t = time.perf_counter()
-    jax.block_until_ready(f(*args))
-    first = time.perf_counter() - t
-    runs = []
-    for _ in range(reps):
-        t = time.perf_counter()
-        jax.block_until_ready(f(*args))
-        runs.append(time.perf_counter() - t)
-    return first, float(np.median(runs))
-
-
-def _elastic(model, t, v):
-    x, q = D.body_frame_rod(model, *D.unpack(model, v)[2:])
-    g, m = model.rod_at(t).loads(x, q)
-    return jnp.concatenate([g + contact_forces(model, x), m], 1)
-
-
-@eqx.filter_jit
-def _j_hydro(model, v):
-    return F.hydro_matrices(model, D._x_of(model, v))
-
-
-@eqx.filter_jit
-def _j_elastic(model, t, v):
-    return _elastic(model, t, v)
-
-
-@eqx.filter_jit
-def _j_elastic_jac(model, t, v):
-    return jax.jacfwd(lambda vv: _elastic(model, t, vv))(v)
-
-
-@eqx.filter_jit
-def _j_rhs_frozen(model, t, v, mats):
-    return D._rhs(model, t, v, mats)
-
-
-@eqx.filter_jit
-def _j_jac_frozen(model, t, v, mats):
-    return jax.jacfwd(lambda vv: D._rhs(model, t, vv, mats))(v)
-
-
-@eqx.filter_jit
-def _j_rhs(model, t, v):
-    return D._rhs(model, t, v)
-
-
-@eqx.filter_jit
-def _j_derivs(model, t, v):
-    return D._derivs(model, t, v)
-
-
-@jax.jit
-def _j_lu(jm, h):
-    return jsl.lu_factor(jnp.eye(jm.shape[0]) - GAMMA * h * jm)
-
-
-@jax.jit
-def _j_solve(lu, b):
-    return jsl.lu_solve(lu, b)
-
-
-def profile(model, v, t, window, n_save, reps=5):
-    """Time the pieces of one step at state v, then run `window` s from v (module doc, 3)."""
-    t = jnp.asarray(t)
-    mats = _j_hydro(model, v)
-    _, _, jm = _j_derivs(model, t, v)
-    lu = _j_lu(jm, jnp.asarray(1e-5))
-    b = jnp.ones(v.shape[0])
-    pieces = dict(
-        hydro=_timed(_j_hydro, model, v, reps=reps),
-        elastic=_timed(_j_elastic, model, t, v, reps=reps),
-        elastic_jac=_timed(_j_elastic_jac, model, t, v, reps=reps),
-        rhs_frozen=_timed(_j_rhs_frozen, model, t, v, mats, reps=reps),
-        jac_frozen=_timed(_j_jac_frozen, model, t, v, mats, reps=reps),
-        rhs=_timed(_j_rhs, model, t, v, reps=reps),
-        derivs=_timed(_j_derivs, model, t, v, reps=reps),
-        lu=_timed(_j_lu, jm, jnp.asarray(1e-5), reps=reps),
-        solve=_timed(_j_solve, lu, b, reps=reps),
-    )
-    w = {k: p[1] for k, p in pieces.items()}
-    attempt = w["rhs"] + w["lu"] + 3 * w["solve"]  # one trial step (f at the stage, W, 3 solves)
-    ts = float(t) + np.linspace(0.0, window, n_save)
-    F.simulate(model, ts[:2], state0=v, chunk=1)  # compile the integrator once
-    tc = time.perf_counter()
-    sol = F.simulate(model, ts, state0=v, chunk=1)
-    wall = time.perf_counter() - tc
-    turns = float(sol.ys[-1, 7] - sol.ys[0, 7]) / (2 * np.pi)
-    compute = sol.num_steps * (attempt + w["derivs"]) + sol.num_rejected * attempt
-    return dict(
-        pieces=pieces,
-        attempt=attempt,
-        n=int(v.shape[0]),
-        steps=sol.num_steps,
-        rejected=sol.num_rejected,
-        turns=turns,
-        wall=wall,
-        compute=compute,
-        window=window,
-        contact=float(contact_energy(model, D._x_of(model, jnp.asarray(v)))),
-    )
-
-
-def profile_lines(title, p):
-    pc, w = p["pieces"], {k: v[1] for k, v in p["pieces"].items()}
-    step = p["attempt"] + w["derivs"]
-    per = p["wall"] / max(p["steps"], 1)
-    rows = [
-        ("hydrodynamic matrices (`hydro_matrices`)", "hydro"),
-        ("elastic + contact loads", "elastic"),
-        ("their Jacobian (jacfwd)", "elastic_jac"),
-        ("right-hand side, matrices given (joint solve, velocities)", "rhs_frozen"),
-        ("Jacobian of the right-hand side (jacfwd, matrices frozen)", "jac_frozen"),
-        ("right-hand side with its matrices (one per trial step)", "rhs"),
-        ("f, df/dt, J at an accepted step (`_derivs`)", "derivs"),
-        (f"LU of the W-matrix ({p['n']} x {p['n']})", "lu"),
-        ("one LU solve (3 per trial step)", "solve"),
-    ]
-    out = [
-        f"**{title}** ({p['n']} state variables; contact energy at the start {p['contact']:.2e} J)",
-        "",
-        "| piece of one step | warm (ms) | first call incl. compile (s) | share of a step |",
-        "|---|---|---|---|",
-    ]
-    share = dict(
-        hydro=2 * w["hydro"],
-        elastic=None,
-        elastic_jac=None,
-        rhs_frozen=None,
-        jac_frozen=w["jac_frozen"],
-        rhs=None,
-        derivs=None,
-        lu=w["lu"],
-        solve=3 * w["solve"],
-    )
-    for name, k in rows:
-        sh = share[k]
-        out.append(
-            f"| {name} | {1e3 * w[k]:.2f} | {pc[k][0]:.1f} | "
-            + (f"{100 * sh / step:.0f}% |" if sh is not None else "(inside the rows below) |")
-        )
-    out += [
-        "",
-        f"Run of {1e3 * p['window']:.2f} ms from this state: {p['steps']} accepted steps, "
-        f"{p['rejected']} rejected, {p['turns']:.2f} motor turns "
-        f"({p['steps'] / max(p['turns'], 1e-9):.0f} steps per turn); "
-        f"wall {p['wall']:.1f} s = {1e3 * per:.0f} ms per accepted step against "
-        f"{1e3 * step:.0f} ms for its pieces (trial step {1e3 * p['attempt']:.0f} ms + "
-        f"`_derivs` {1e3 * w['derivs']:.0f} ms; rejections add "
-        f"{1e3 * p['rejected'] * p['attempt'] / max(p['steps'], 1):.0f} ms per step); "
-        f"loop and Python overhead {100 * (1 - p['compute'] / p['wall']):.0f}% of the wall "
-        "time (negative: the fused loop is faster than its pieces timed apart).",
-        "",
-    ]
-    return out
 
 
 COMPARE_HEADER = "## Baseline against the fast configuration"

@@ -64,7 +64,7 @@ def test_summary_written(tmp_path):
 
 
 def test_report_tabulates_comparisons(tmp_path):
-    from jaxflick.reproduce._report import write_report
+    from jaxflick.reproduce import write_report
 
     summary = {
         "jaxflick_version": "x",

@@ -18,7 +18,7 @@ from jaxflick import flick as F
 from jaxflick import geometry, stokes
 from jaxflick import rod as R
 from jaxflick.params import CellBody, Flagellum, Fluid, Hook, Motor
-from jaxflick.stokes._resistance import rigid_node_modes
+from jaxflick.stokes import rigid_node_modes
 
 FL, FLUID, HOOK = Flagellum(), Fluid(), Hook()
 T_MOTOR = 2000e-21

@@ -73,9 +73,10 @@ def critical_kh(
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
 
-    Not yet validated: the multipliers of the fixed-step map change with `n_steps` at the
-    resolutions tried, and no test has run this function; check the leading multiplier's
-    convergence in `n_steps` (`floquet`) before trusting a k_H** from it.
+    Not yet validated: the leading multiplier of the fixed-step map changes with `n_steps`,
+    `pieces` and `richardson` at the resolutions tried, and no test has run this function;
+    check its convergence in them (`floquet`, benchmarks/flick_floquet.py --convergence)
+    before trusting a k_H** from it.
 
     The root of g(k_H) = max|multiplier|(k_H) - 1 of `floquet`, inside `k_range` (the soft
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
