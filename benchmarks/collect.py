@@ -16,6 +16,7 @@ ORDER = (
     "fit_recovery",
     "peers",
     "compilation",
+    "compilation_flick",
 )
 
 HEADER = """# Benchmarks

@@ -114,7 +114,8 @@ def main():
     lines = [
         "# Persistent compilation cache",
         "",
-        "`python benchmarks/compilation.py`: each command as a new process with the array "
+        f"`python benchmarks/compilation.py{'' if args.commands is None else ' --commands ' + ' '.join(names)}`: "
+        "each command as a new process with the array "
         "cache warm (only compilation differs); 2 shared CPU cores, load average "
         f"{os.getloadavg()[0]:.1f} at the end.",
         "",
@@ -140,8 +141,10 @@ def main():
             f"| `{name}` | {_parts(b_off)} | {_parts(b_cold)} | {_parts(b_warm)} | "
             f"{b_warm['saved']:.1f} |"
         )
-    (HERE / "results_compilation.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {HERE / 'results_compilation.md'}")
+    # a run of some commands only keeps the others' results: its own file
+    name = "results_compilation" + ("" if args.commands is None else "_" + "_".join(names))
+    (HERE / f"{name}.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {HERE / name}.md")
 
 
 if __name__ == "__main__":
