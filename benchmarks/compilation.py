@@ -111,11 +111,11 @@ def main():
                 f"{_parts(b_off)}, cold {_parts(b_cold)}, warm {_parts(b_warm)}",
                 flush=True,
             )
+    opts = "" if args.commands is None else " --commands " + " ".join(names)
     lines = [
         "# Persistent compilation cache",
         "",
-        f"`python benchmarks/compilation.py{'' if args.commands is None else ' --commands ' + ' '.join(names)}`: "
-        "each command as a new process with the array "
+        f"`python benchmarks/compilation.py{opts}`: each command as a new process with the array "
         "cache warm (only compilation differs); 2 shared CPU cores, load average "
         f"{os.getloadavg()[0]:.1f} at the end.",
         "",
