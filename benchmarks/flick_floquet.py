@@ -137,10 +137,37 @@ def main_convergence(args):
             f"{abs(np.angle(lead)):.5f} | {abs(lead - ref):.1e} | {1e3 * period:.6f} | {jvps} "
             f"| {wall:.0f} |"
         )
+    lines += extrapolation_lines(rows)
     name = "results_flick_floquet_convergence" + ("_quick" if args.quick else "") + args.tag + ".md"
     (HERE / name).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {HERE / name}")
+
+
+def extrapolated(rho1, rho2, ratio, order):
+    """Richardson in the step on the multipliers: rho2 + (rho2 - rho1) / (ratio^order - 1), rho2
+    with `ratio` times the steps of rho1, error of the given order in the step."""
+    return rho2 + (rho2 - rho1) / (ratio**order - 1.0)
+
+
+def extrapolation_lines(rows) -> list[str]:
+    """The last two plain-map rows (level 0, same n_steps) extrapolated in the step, orders 2
+    (ROS2's global order) and 3: their spread is the estimate's uncertainty."""
+    plain = [r for r in rows if r[2] == 0]
+    if len(plain) < 2 or plain[-1][0] != plain[-2][0]:
+        return []
+    (n, p1, _, r1, *_), (_, p2, _, r2, *_) = plain[-2], plain[-1]
+    ratio = p2 / p1
+    est = {q: extrapolated(r1, r2, ratio, q) for q in (2, 3)}
+    text = "; ".join(
+        f"order {q}: {z.real:.5f} {z.imag:+.5f}i, |rho| {abs(z):.5f}, angle {abs(np.angle(z)):.4f}"
+        for q, z in est.items()
+    )
+    return [
+        "",
+        f"Extrapolated from the last two plain maps ({n * p1} and {n * p2} steps per "
+        f"revolution) as rho_2 + (rho_2 - rho_1) / (r^p - 1), r = {ratio:g}: {text}.",
+    ]
 
 
 def main():
