@@ -62,10 +62,10 @@ def main_analysis(args):
         "",
         f"`python benchmarks/flick_floquet.py{q} --k-h {args.k_h} --richardson "
         f"{args.richardson}`, 2 CPU cores, float64, load average {load:.1f} at the start. "
-        f"Resolution: hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; 32 "
-        f"ROS2 steps per revolution piece, Richardson level {args.richardson}, Arnoldi "
-        "dimension 30. The warm call starts Newton from the orbit of the first (fewer Newton "
-        "steps); the first starts from a 1 ms `simulate` run.",
+        f"Resolution: hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; the "
+        "default map (8 pieces of 24 ROS2 steps per revolution), Richardson level "
+        f"{args.richardson}, Arnoldi dimension 30. The warm call starts Newton from the orbit "
+        "of the first (fewer Newton steps); the first starts from a 1 ms `simulate` run.",
         "",
         "| call | orbit (s) | Newton steps | JVPs (GMRES) | residual | Arnoldi (s) | JVPs |",
         "|---|---|---|---|---|---|---|",

@@ -32,7 +32,7 @@ def model():
 
 @pytest.fixture(scope="module")
 def orbit(model):
-    return F.periodic_orbit(model, n_steps=N_STEPS)
+    return F.periodic_orbit(model, n_steps=N_STEPS, pieces=1)
 
 
 @pytest.fixture(scope="module")
@@ -149,7 +149,7 @@ def test_return_map_follows_simulate(model, orbit):
     frames within 1e-3, the body pose within 0.1 nm and 1e-4 (measured 2.6 nm and 3.5e-4 with
     24 steps, 0.9 nm and 1.0e-4 with 48: second order)."""
     v0 = orbit.state
-    rev = F.return_map(model, v0, n_steps=N_STEPS)
+    rev = F.return_map(model, v0, n_steps=N_STEPS, pieces=1)
     assert float(rev.state[7]) == pytest.approx(2 * np.pi, abs=1e-12)
     sol = F.simulate(
         model, np.array([0.0, float(rev.period)]), state0=v0, rtol=1e-6, atol=1e-6, dt_max=2e-5
@@ -198,7 +198,7 @@ def test_periodic_orbit_is_a_fixed_point(model, orbit, pmap):
     )
     assert bool(orbit.converged) and float(orbit.residual) < 1e-8
     assert int(orbit.newton_steps) >= 1 and int(orbit.jvps) >= int(orbit.newton_steps)
-    rev = F.return_map(model, orbit.state, n_steps=N_STEPS)
+    rev = F.return_map(model, orbit.state, n_steps=N_STEPS, pieces=1)
     chart = orbit.chart
     back = chart.coordinates(model, rev.state) - chart.coordinates(model, orbit.state)
     assert float(jnp.linalg.norm(back)) < 1e-8

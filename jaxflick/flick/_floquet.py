@@ -29,6 +29,8 @@ from ._krylov import arnoldi, gmres
 from ._model import FlickSwimmer
 from ._return_map import (
     _TWO_PI,
+    DEFAULT_PIECES,
+    DEFAULT_STEPS,
     ShapeChart,
     _carry,
     _check_int,
@@ -106,9 +108,9 @@ def periodic_orbit(
     guess=None,
     warmup: float = 1e-3,
     tilt: float = 0.0,
-    n_steps: int = 32,
+    n_steps: int = DEFAULT_STEPS,
     richardson: int = 0,
-    pieces: int = 1,
+    pieces: int = DEFAULT_PIECES,
     tol: float = 1e-10,
     max_newton: int = 12,
     krylov_dim: int = 40,
@@ -127,7 +129,8 @@ def periodic_orbit(
       default `initial_state(model, tilt)`), run for `warmup` (s, > 0; 0 allowed with a
       guess: none) by `simulate` and carried on to the next section.
     - `tilt` (rad): the initial hook deflection when `guess` is None.
-    - `n_steps`: ROS2 steps per revolution (static int >= 4).
+    - `n_steps`: ROS2 steps per revolution piece (static int >= 4; default with `pieces`:
+      `DEFAULT_STEPS` x `DEFAULT_PIECES` = 192 steps per revolution, `_return_map`).
     - `richardson`: extrapolation level of the map in the step, 0, 1 or 2 (`_return_map`
       module doc: P itself, (4 P_2 - P_1) / 3, (32 P_4 - 12 P_2 + P_1) / 21).
     - `pieces`: the revolution in that many pieces of `n_steps` steps (int >= 1; the map of
@@ -267,7 +270,7 @@ def floquet(
     **Arguments:** `model`; `orbit` (default: `periodic_orbit(model, n_steps=n_steps,
     richardson=richardson, pieces=pieces, **orbit_kwargs)`); `n_multipliers` (k >= 1,
     < `krylov_dim`); `krylov_dim` (Arnoldi steps, in [k + 1, 6N]); `n_steps`, `richardson`,
-    `pieces` (the map: default the orbit's, else 32, 0, 1; an orbit of another map is an
+    `pieces` (the map: default the orbit's, else 24, 0, 8; an orbit of another map is an
     error); `seed` (the random start vector).
     **Returns:** `FloquetResult`.
     **Raises:** `ValueError` for bad arguments.
@@ -281,9 +284,9 @@ def floquet(
                     f"with {name} = {getattr(orbit, name)}"
                 )
         n_steps, richardson, pieces = orbit.n_steps, orbit.richardson, orbit.pieces
-    n_steps = 32 if n_steps is None else n_steps
+    n_steps = DEFAULT_STEPS if n_steps is None else n_steps
     richardson = 0 if richardson is None else richardson
-    pieces = 1 if pieces is None else pieces
+    pieces = DEFAULT_PIECES if pieces is None else pieces
     _check_int("n_steps", n_steps, 4)
     _check_richardson(richardson)
     _check_int("pieces", pieces, 1)

@@ -14,7 +14,7 @@ import jax.numpy as jnp
 from .._validate import check_range
 from ._floquet import floquet, periodic_orbit
 from ._model import FlickSwimmer
-from ._return_map import _TWO_PI, _check_int, _check_model
+from ._return_map import _TWO_PI, DEFAULT_PIECES, DEFAULT_STEPS, _check_int, _check_model
 from ._stiffness import ConstantStiffness
 
 __all__ = ["CriticalResult", "critical_kh", "with_k_h"]
@@ -66,9 +66,9 @@ def critical_kh(
     max_iterations: int = 20,
     n_multipliers: int = 6,
     krylov_dim: int = 30,
-    n_steps: int = 32,
+    n_steps: int = DEFAULT_STEPS,
     richardson: int = 0,
-    pieces: int = 1,
+    pieces: int = DEFAULT_PIECES,
     **orbit_kwargs,
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).

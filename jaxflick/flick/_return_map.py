@@ -69,6 +69,11 @@ _TWO_PI = 2.0 * np.pi
 _NO_CONTROL = 1e300
 #: Richardson weights {pieces k: weight of P_k} by level (module doc): level 1 cancels the h^2
 #: term of the global error, level 2 the h^3 term too
+#: the default map: 8 pieces of 24 ROS2 steps (192 per revolution). At the small resolution
+#: (hook 6, flagellum 6, body 60; k_H = 0.5) its leading multiplier is within ~2e-3 of the
+#: value extrapolated in the step, while 24 and 48 steps are 0.26 and 0.05 off
+#: (benchmarks/results_flick_floquet_convergence_quick_pieces.md); check other models likewise
+DEFAULT_STEPS, DEFAULT_PIECES = 24, 8
 RICHARDSON_WEIGHTS = {
     0: {1: 1.0},
     1: {1: -1.0 / 3.0, 2: 4.0 / 3.0},
@@ -180,12 +185,18 @@ def _check_richardson(richardson):
 
 
 def return_map(
-    model: FlickSwimmer, v, *, n_steps: int = 32, richardson: int = 0, pieces: int = 1
+    model: FlickSwimmer,
+    v,
+    *,
+    n_steps: int = DEFAULT_STEPS,
+    richardson: int = 0,
+    pieces: int = DEFAULT_PIECES,
 ) -> Revolution:
     """One revolution of the coupled swimmer, motor angle psi -> psi + 2 pi (module doc).
 
     **Arguments:** `model` (constant hook stiffness, forward run), `v` (flat state, `unpack`;
-    its psi is where the revolution starts), `n_steps` (static int >= 4, ROS2 steps),
+    its psi is where the revolution starts), `n_steps` (static int >= 4, ROS2 steps per piece;
+    the default map is `DEFAULT_STEPS` x `DEFAULT_PIECES`),
     `richardson` (0, 1, 2: extrapolation level in the step, module doc), `pieces` (int >= 1:
     the revolution in that many pieces of `n_steps` steps, one compiled piece).
     **Returns:** `Revolution`; with `richardson` > 0 or `pieces` > 1 its `state` and `period`
