@@ -20,6 +20,7 @@ ORDER = (
     "peers",
     "compilation",
     "compilation_flick",
+    "compilation_stability",
 )
 
 HEADER = """# Benchmarks
