@@ -74,10 +74,12 @@ class PeriodicOrbit(eqx.Module):
     pieces: int = eqx.field(static=True)
 
 
-def _newton_krylov(model, chart, u, r, steps, tol, max_newton, krylov_dim, gmres_rtol):
-    """Inexact Newton from u with residual r = P(u) - u. Returns (u, |r|, steps, JVPs, maps).
+def _newton_krylov(model, chart, u, m, steps, tol, max_newton, krylov_dim, gmres_rtol):
+    """Inexact Newton from u, with m = `_map_coordinates` at u. Returns (u, |P(u) - u|,
+    steps, JVPs, maps, `_map_coordinates` at the returned u).
 
     Stops at tol, at max_newton, or when a step no longer reduces the residual (0.9x)."""
+    r = m[0] - u
     res, prev = float(np.linalg.norm(r)), np.inf
     it = jvps = maps = 0
     while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
@@ -87,10 +89,11 @@ def _newton_krylov(model, chart, u, r, steps, tol, max_newton, krylov_dim, gmres
 
         du, k, _ = gmres(matvec, -r, krylov_dim, gmres_rtol)
         u = u + jnp.asarray(du)
-        r = _map_coordinates(model, chart, u, *steps)[0] - u
+        m = _map_coordinates(model, chart, u, *steps)
+        r = m[0] - u
         prev, res = res, float(jnp.linalg.norm(r))
         it, jvps, maps = it + 1, jvps + k, maps + 1
-    return u, res, it, jvps, maps
+    return u, res, it, jvps, maps, m
 
 
 def _carry_to_section(model, v, n_steps):
@@ -167,12 +170,11 @@ def periodic_orbit(
     chart = shape_chart(model, v)
     u0 = chart.coordinates(model, v)
     steps = (int(n_steps), richardson, int(pieces))
-    p0 = _map_coordinates(model, chart, u0, *steps)[0]
-    u, res, it, jvps, maps = _newton_krylov(
+    u, res, it, jvps, maps, (_, x_end, q_end, period) = _newton_krylov(
         model,
         chart,
         u0,
-        p0 - u0,
+        _map_coordinates(model, chart, u0, *steps),
         steps,
         float(tol),
         int(max_newton),
@@ -180,7 +182,6 @@ def periodic_orbit(
         float(gmres_rtol),
     )
     v_star = chart.state(model, u)
-    _, x_end, q_end, period = _map_coordinates(model, chart, u, *steps)
     converged = bool(res <= tol)
     if throw and not converged:
         raise RuntimeError(
@@ -194,7 +195,7 @@ def periodic_orbit(
         residual=jnp.asarray(res),
         newton_steps=jnp.asarray(it),
         jvps=jnp.asarray(jvps),
-        maps=jnp.asarray(maps + 2),
+        maps=jnp.asarray(maps + 1),
         converged=jnp.asarray(converged),
         period=period,
         displacement=x_end * 1e-6,

@@ -69,10 +69,9 @@ _TWO_PI = 2.0 * np.pi
 _NO_CONTROL = 1e300
 #: Richardson weights {pieces k: weight of P_k} by level (module doc): level 1 cancels the h^2
 #: term of the global error, level 2 the h^3 term too
-#: the default map: 8 pieces of 24 ROS2 steps (192 per revolution). At the small resolution
-#: (hook 6, flagellum 6, body 60; k_H = 0.5) its leading multiplier is within ~2e-3 of the
-#: value extrapolated in the step, while 24 and 48 steps are 0.26 and 0.05 off
-#: (benchmarks/results_flick_floquet_convergence_quick_pieces.md); check other models likewise
+#: the default map: 8 pieces of 24 ROS2 steps (192 per revolution), chosen from the step
+#: convergence of the leading multiplier (benchmarks/flick_floquet.py --convergence, results
+#: in benchmarks/results_flick_floquet_convergence*.md); check other models likewise
 DEFAULT_STEPS, DEFAULT_PIECES = 24, 8
 RICHARDSON_WEIGHTS = {
     0: {1: 1.0},
