@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import math
 
+import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 
@@ -64,3 +66,23 @@ def check_finite(name: str, value):
     if is_concrete(value) and not np.all(np.isfinite(np.asarray(value, dtype=float))):
         raise ValueError(f"{name} contains non-finite values (NaN or inf); all must be finite")
     return value
+
+
+def raise_on_result(value, result, reasons, where: str, hint: str = ""):
+    """Raise `RuntimeError` naming the reason when an int `result` code (0 successful) fails.
+
+    The compiled solvers return codes instead of raising inside the program (a host callback
+    would keep the program out of JAX's persistent compilation cache), and the check runs
+    here, in Python. Under a transformation (traced `result`) it falls back to
+    `eqx.branched_error_if` in the caller's program. `reasons[i]` is the text of code i.
+    **Returns:** `value`.
+    """
+    if is_concrete(result):
+        codes = np.atleast_1d(np.asarray(result))
+        bad = codes[codes != 0]
+        if bad.size:
+            tail = f" ({hint})" if hint else ""
+            raise RuntimeError(f"{where}: {reasons[int(bad[0])]}{tail}")
+        return value
+    code = jnp.max(jnp.asarray(result))  # the highest code of a batch
+    return eqx.branched_error_if(value, code != 0, code, [f"{where}: {r}" for r in reasons])

@@ -101,3 +101,11 @@ def rod_stiffness_symbol(k, ds, ei, ga):
             [-ga * np.conj(b) * a, ga * abs(b) ** 2 + ei * abs(a) ** 2],
         ]
     )
+
+
+def host_callbacks(fn, *args) -> int:
+    """Number of host callbacks (pure_callback, io_callback, debug callbacks) in the program
+    `fn(*args)` traces to. A program with any is never written to JAX's persistent
+    compilation cache, so every new process recompiles it."""
+    text = str(jax.make_jaxpr(fn)(*args))
+    return sum(text.count(name) for name in ("pure_callback[", "io_callback[", "debug_callback["))

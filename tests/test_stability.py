@@ -17,14 +17,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from _standins import helix_rft_resistance, spheroid_pole_resistance
-from helpers import central_difference, convergence_order, fd_jvp
+from helpers import central_difference, convergence_order, fd_jvp, host_callbacks
 
 import jaxflick as jf
 from jaxflick import cli, swim
 from jaxflick import stability as st
 from jaxflick.reproduce.stability import QUICK_RESOLUTION
-from jaxflick.stability._critical import _critical_loop, _kstar_diff, _scan_grid
-from jaxflick.stability._map import _revolution
+from jaxflick.stability._critical import _critical_core_jit, _kstar_diff, _kstar_or_nan, _scan_grid
+from jaxflick.stability._map import _floquet_jit, _revolution
 
 PAPER_KH_STAR = 0.552
 
@@ -186,6 +186,33 @@ def test_critical_kh_batch_one_compile(sw, crit):
         st.critical_kh_batch(sw, R[0])
 
 
+def test_failures_return_codes_or_raise_with_the_reason(sw):
+    """A non-finite k_h (no fixed point), a k_range with no crossing: a code, or a raise."""
+    fl = st.floquet(sw, float("nan"), throw=False)
+    assert int(fl.result) == 1
+    with pytest.raises(RuntimeError, match="floquet at k_h = nan: Newton on the return map"):
+        st.floquet(sw, float("nan"))
+    cr = st.critical_kh(sw, k_range=(1.0, 2.0), throw=False)  # default grid size: no recompile
+    assert int(cr.result) == 1 and np.isnan(float(cr.k_h))
+    with pytest.raises(RuntimeError, match="no crossing"):
+        st.critical_kh(sw, k_range=(1.0, 2.0))
+
+
+def test_compiled_programs_have_no_host_callbacks(sw):
+    """The Floquet and k_H* programs report failures as codes (checked in Python), so they
+    hold no host callback and JAX's persistent cache can store them."""
+    assert host_callbacks(lambda k: _floquet_jit(sw, k, 32, 1e-11, 1e-12, 40), 1.0) == 0
+    grid = _scan_grid((0.25, 2.0), 10)
+    assert host_callbacks(lambda g: _critical_core_jit(sw, g, 32, 1e-10, 1e-10, 30), grid) == 0
+    # the check can fail: a solver that raises inside the program has one
+    assert (
+        host_callbacks(
+            lambda x: jf._validate.raise_on_result(x, x.astype(int), ("ok", "bad"), "t"), 1.0
+        )
+        > 0
+    )
+
+
 def test_bad_input(sw):
     with pytest.raises(ValueError, match="n_steps"):
         st.return_map(sw, 1.0, jnp.zeros(2), n_steps=2)
@@ -202,7 +229,7 @@ def test_geometry_sensitivities_vs_fd():
     names = ("body_length", "pitch")
     k0, sens = st.kh_sensitivities(build, {n: table1[n] for n in names})
     grid = _scan_grid((0.25, 2.0), 10)
-    kfun = jax.jit(lambda p: _critical_loop(build(p), grid, 32, 1e-12, 1e-12, 30)[0])
+    kfun = jax.jit(lambda p: _kstar_or_nan(build(p), grid, 32, 1e-12, 1e-12, 30))
     print(f"\nk* = {k0:.6f} (closed-form body + RFT flagellum, tangent hook)")
     for n in names:
         fd = central_difference(

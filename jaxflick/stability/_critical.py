@@ -9,15 +9,16 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._validate import check_range
+from .._validate import check_range, raise_on_result
 from ..swim import Swimmer
 from ._map import _check_n_steps, _floquet_core, floquet, spectral_radius
 
 
 def _rho_minus_one(k_h, sw, n_steps):
-    """g(k_h) = spectral radius of dP/dc at the fixed point - 1 (tight inner tolerances)."""
-    _, J, _, _ = _floquet_core(sw, k_h, n_steps, 1e-12, 1e-13, 40)
-    return spectral_radius(J) - 1.0
+    """g(k_h) = spectral radius of dP/dc at the fixed point - 1 (tight inner tolerances);
+    NaN where the fixed point failed."""
+    _, J, _, failed, _ = _floquet_core(sw, k_h, n_steps, 1e-12, 1e-13, 40)
+    return jnp.where(failed, jnp.nan, spectral_radius(J) - 1.0)
 
 
 # Result codes of the k_H* search (`critical_kh_batch(..., throw=False)`): index -> reason.
@@ -26,20 +27,8 @@ CRITICAL_RESULTS = (
     "stable over the whole scan grid: no crossing of max|multiplier| = 1 in k_range",
     "unstable already at the stiff end k_range[1]",
     "Newton did not converge within max_steps",
-    "non-finite k_h (a fixed point or multiplier failed)",
+    "non-finite k_h or rho (the fixed point of the return map failed at some k_h)",
 )
-
-
-def _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps):
-    """`_critical_core` raising (eqx.error_if) where it fails. Returns (k*, steps, bracket)."""
-    k, nit, bracket, code = _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps)
-    k = eqx.error_if(
-        k,
-        code != 0,
-        "critical_kh: no crossing of max|multiplier| = 1 on the scan grid, or Newton did not "
-        "converge (widen k_range or raise max_steps)",
-    )
-    return k, nit, bracket
 
 
 def _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps):
@@ -76,6 +65,7 @@ def _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps):
         step = g / dg
         k_newton = k - step
         conv = (st["phase"] == 1) & (jnp.abs(step) <= atol + rtol * jnp.abs(k))
+        bad = ~jnp.isfinite(g) | ((st["phase"] == 1) & ~jnp.isfinite(dg))
         k_new = jnp.where(st["phase"] == 1, k_newton, jnp.where(found, k_interp, k_grid[nxt]))
         bracket = jnp.where(found, jnp.stack([k, st["k_prev"]]), st["bracket"])
         n_newton = st["n_newton"] + (st["phase"] == 1)
@@ -87,10 +77,10 @@ def _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps):
             "g_prev": g,
             "bracket": bracket,
             "n_newton": n_newton,
-            "done": conv | ran_out | (n_newton >= max_steps),
+            "done": conv | ran_out | bad | (n_newton >= max_steps),
             "code": jnp.select(
-                [stiff_end, grid_out, (n_newton >= max_steps) & ~conv, ~jnp.isfinite(k_new)],
-                [2, 1, 3, 4],
+                [bad | ~jnp.isfinite(k_new), stiff_end, grid_out, (n_newton >= max_steps) & ~conv],
+                [4, 2, 1, 3],
                 0,
             ),
         }
@@ -110,9 +100,15 @@ def _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps):
     return st["k_prev"], st["n_newton"], st["bracket"], st["code"]
 
 
+def _kstar_or_nan(sw, k_grid, n_steps, rtol, atol, max_steps):
+    k, _, _, code = _critical_core(sw, k_grid, n_steps, rtol, atol, max_steps)
+    return jnp.where(code == 0, k, jnp.nan)
+
+
 def _kstar_diff(sw, k_grid, n_steps=32, rtol=1e-10, atol=1e-10, max_steps=30):
-    """k* as a function of the swimmer, forward-mode differentiable (implicit derivative)."""
-    f = jax.custom_jvp(lambda s, g: _critical_loop(s, g, n_steps, rtol, atol, max_steps)[0])
+    """k* as a function of the swimmer, forward-mode differentiable (implicit derivative);
+    NaN (value and derivative) where the search fails, checked by the callers."""
+    f = jax.custom_jvp(lambda s, g: _kstar_or_nan(s, g, n_steps, rtol, atol, max_steps))
 
     @f.defjvp
     def _(primals, tangents):
@@ -154,11 +150,6 @@ def _check_scan(k_range, n_scan):
     check_range("k_range[1]", k_range[1], low=float(k_range[0]))
     if int(n_scan) < 2:
         raise ValueError(f"n_scan = {n_scan!r} is invalid: it must be an integer >= 2")
-
-
-@eqx.filter_jit
-def _critical_jit(sw, k_grid, n_steps, rtol, atol, max_steps):
-    return _critical_loop(sw, k_grid, n_steps, rtol, atol, max_steps)
 
 
 @eqx.filter_jit
@@ -204,9 +195,12 @@ def critical_kh(
     )
     if int(code) != 0:
         if throw:
-            raise RuntimeError(
-                f"critical_kh: {CRITICAL_RESULTS[int(code)]} (widen k_range or raise "
-                "max_steps; throw=False returns the result with its code)"
+            raise_on_result(
+                k,
+                code,
+                CRITICAL_RESULTS,
+                "critical_kh",
+                "widen k_range or raise max_steps; throw=False returns the result with its code",
             )
         nan = jnp.full(2, jnp.nan + 0j)
         return CriticalResult(jnp.nan, nit, bracket, nan, nan, nan, jnp.asarray(False), code)
@@ -279,12 +273,12 @@ def critical_kh_batch(
         swimmer, R, F, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps
     )
     if throw:
-        return eqx.error_if(
+        return raise_on_result(
             k,
-            code != 0,
-            "critical_kh_batch: no crossing of max|multiplier| = 1 on the scan grid, or Newton "
-            "did not converge for some body (widen k_range or raise max_steps; throw=False "
-            "reports the failing points instead)",
+            code,
+            CRITICAL_RESULTS,
+            "critical_kh_batch",
+            "widen k_range or raise max_steps; throw=False reports the failing points instead",
         )
     return jnp.where(code == 0, k, jnp.nan), code
 
@@ -364,4 +358,14 @@ def kh_sensitivities(build, params, *, k_range=(0.25, 2.0), n_scan: int = 10, n_
         return v, v
 
     grads, lk = jax.jit(jax.jacfwd(f, has_aux=True))(jnp.log(p0))
+    return _checked_sensitivities(lk, grads, names, "kh_sensitivities")
+
+
+def _checked_sensitivities(lk, grads, names, where):
+    """(k*, {name: d ln k*/d ln p}) from ln k* and its gradient; raises where k* failed."""
+    if not bool(jnp.isfinite(lk)):
+        raise RuntimeError(
+            f"{where}: the k_H* search failed (no crossing of max|multiplier| = 1 in k_range, "
+            "or Newton did not converge); widen k_range"
+        )
     return float(jnp.exp(lk)), {n: float(g) for n, g in zip(names, grads)}

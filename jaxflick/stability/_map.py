@@ -12,7 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
-from .._validate import check_range
+from .._validate import check_range, raise_on_result
 from ..geometry import qmat, qmul
 from ..swim import Swimmer, Trajectory, eq7_rates, quaternion_from_axis, simulate
 
@@ -63,6 +63,7 @@ def _revolution(sw, Rc, Rf, hk, c, n_steps, saveat=None):
         stepsize_controller=diffrax.ConstantStepSize(),
         adjoint=diffrax.ForwardMode(),
         max_steps=n_steps + 2,
+        throw=False,  # fixed steps cannot run out; a non-finite state propagates as NaN
     )
     return sol
 
@@ -111,7 +112,17 @@ def spectral_radius(J):
     return jnp.where(cplx, rho_c, rho_r)
 
 
+# Result codes of `floquet`: index -> reason.
+FLOQUET_RESULTS = (
+    "converged",
+    "Newton on the return map did not converge within max_steps, or the map is not finite",
+)
+
+
 def _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps):
+    """Fixed point of the map (optimistix Newton). Returns (c, steps, failed): the solver
+    reports failure as a flag (no host callback in the compiled program)."""
+
     def resid(c, args):
         del args
         return _map(sw, Rc, Rf, hk, c, n_steps)[0] - c
@@ -122,18 +133,20 @@ def _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps):
         c0,
         max_steps=max_steps,
         adjoint=optx.ImplicitAdjoint(),
-        throw=True,
+        throw=False,
     )
-    return sol.value, sol.stats["num_steps"]
+    failed = (sol.result != optx.RESULTS.successful) | ~jnp.all(jnp.isfinite(sol.value))
+    return sol.value, sol.stats["num_steps"], failed
 
 
 def _floquet_core(sw, k_h, n_steps, rtol, atol, max_steps):
     Rc, Rf, tau = sw._scaled()
     hk = sw.hook_model.prepare(k_h)
     c0 = jnp.array([1e-7, 0.0])
-    c, nit = _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps)
+    c, nit, failed = _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps)
     J = jax.jacfwd(lambda x: _map(sw, Rc, Rf, hk, x, n_steps)[0])(c)
-    return c, J, nit, (Rc, Rf, hk, tau)
+    failed = failed | ~jnp.all(jnp.isfinite(J))
+    return c, J, nit, failed, (Rc, Rf, hk, tau)
 
 
 class FloquetResult(eqx.Module):
@@ -142,7 +155,8 @@ class FloquetResult(eqx.Module):
     `c` (2,) fixed point (section chart); `jacobian` (2, 2) dP/dc at c; `multipliers` (2,)
     complex eigenvalues; `spectral_radius` max |multiplier|; `theta_star` orbit centre angle
     (rad): angle between x and the mean of r over one revolution (time average); `theta_range`
-    (2,) min and max of theta along the orbit (rad); `period` (s); `newton_steps`.
+    (2,) min and max of theta along the orbit (rad); `period` (s); `newton_steps`; `result`
+    (int code indexing `FLOQUET_RESULTS`, 0 converged).
     """
 
     c: jnp.ndarray
@@ -153,6 +167,7 @@ class FloquetResult(eqx.Module):
     theta_range: jnp.ndarray
     period: jnp.ndarray
     newton_steps: jnp.ndarray
+    result: jnp.ndarray = eqx.field(default=0, converter=jnp.asarray)
 
 
 def floquet(
@@ -163,23 +178,41 @@ def floquet(
     rtol: float = 1e-11,
     atol: float = 1e-12,
     max_steps: int = 40,
+    throw: bool = True,
 ) -> FloquetResult:
     """Fixed point of the return map (optimistix Newton) and its Floquet multipliers.
 
     **Arguments:** `swimmer`, `k_h` (scalar; vmappable), `n_steps` steps per revolution,
-    Newton `rtol`, `atol`, `max_steps` (non-convergence raises).
+    Newton `rtol`, `atol`, `max_steps`, `throw` (True: a failed fixed point raises; False:
+    the result carries its code).
     **Returns:** `FloquetResult`.
+    **Raises:** `RuntimeError` with the reason (`FLOQUET_RESULTS`) when `throw` is True.
     """
     _check_n_steps(n_steps)
-    return _floquet_jit(swimmer, jnp.asarray(k_h, float), n_steps, rtol, atol, max_steps)
+    if not isinstance(throw, bool):
+        raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
+    res = _floquet_jit(swimmer, jnp.asarray(k_h, float), n_steps, rtol, atol, max_steps)
+    if throw:
+        raise_on_result(
+            res,
+            res.result,
+            FLOQUET_RESULTS,
+            f"floquet at k_h = {k_h}",
+            "raise max_steps or n_steps",
+        )
+    return res
 
 
 @eqx.filter_jit
 def _floquet_jit(swimmer, k_h, n_steps, rtol, atol, max_steps):
-    c, J, nit, (Rc, Rf, hk, tau) = _floquet_core(swimmer, k_h, n_steps, rtol, atol, max_steps)
-    grid = jnp.linspace(0.0, _TWO_PI, 4 * n_steps + 1)
-    sol = _revolution(swimmer, Rc, Rf, hk, c, n_steps, saveat=diffrax.SaveAt(ts=grid))
-    qs, ts = sol.ys["q"], sol.ys["t"]
+    c, J, nit, failed, (Rc, Rf, hk, tau) = _floquet_core(
+        swimmer, k_h, n_steps, rtol, atol, max_steps
+    )
+    # the revolution's dense output on a 4x finer gamma grid (the same interpolant as
+    # SaveAt(ts=...), whose run-time check of ts would put a host callback in the program)
+    sol = _revolution(swimmer, Rc, Rf, hk, c, n_steps, saveat=diffrax.SaveAt(dense=True))
+    ys = jax.vmap(sol.evaluate)(jnp.linspace(0.0, _TWO_PI, 4 * n_steps + 1))
+    qs, ts = ys["q"], ys["t"]
     rs = jax.vmap(lambda q: qmat(q)[:, 0])(qs)
     # time average of r over the revolution (trapezoid in t)
     dt = jnp.diff(ts)
@@ -195,6 +228,7 @@ def _floquet_jit(swimmer, k_h, n_steps, rtol, atol, max_steps):
         theta_range=jnp.stack([jnp.min(th), jnp.max(th)]),
         period=ts[-1] * tau,
         newton_steps=nit,
+        result=jnp.where(failed, 1, 0),
     )
 
 

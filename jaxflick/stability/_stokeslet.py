@@ -15,8 +15,16 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .._validate import check_range
-from ._critical import GEOMETRY_PARAMETERS, _check_scan, _critical_jit, _kstar_diff, _scan_grid
+from .._validate import check_range, raise_on_result
+from ._critical import (
+    CRITICAL_RESULTS,
+    GEOMETRY_PARAMETERS,
+    _check_scan,
+    _checked_sensitivities,
+    _critical_core_jit,
+    _kstar_diff,
+    _scan_grid,
+)
 from ._map import _check_n_steps
 
 _BODY_PARAMETERS = ("body_length", "body_width")
@@ -245,7 +253,7 @@ def kh_sensitivities_stokeslet(
     dRb = jnp.stack([dR[n][0] for n in names])
     dRf = jnp.stack([dR[n][1] for n in names])
     grads, lk = _directional_jit(sw, dRb, dRf, _scan_grid(k_range, int(n_scan)), n_steps)
-    return float(jnp.exp(lk)), {n: float(g) for n, g in zip(names, grads)}
+    return _checked_sensitivities(lk, grads, names, "kh_sensitivities_stokeslet")
 
 
 def kh_star_stokeslet(
@@ -278,5 +286,8 @@ def kh_star_stokeslet(
         tangents=False,
     )
     sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor)
-    k, _, _ = _critical_jit(sw, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps)
+    k, _, _, code = _critical_core_jit(
+        sw, _scan_grid(k_range, int(n_scan)), n_steps, rtol, atol, max_steps
+    )
+    raise_on_result(k, code, CRITICAL_RESULTS, "kh_star_stokeslet", "widen k_range")
     return float(k)
