@@ -210,6 +210,14 @@ def test_flick_command_rejects_bad_arguments(capsys):
     assert "--frames" in capsys.readouterr().err
     assert cli.main(["flick", "--k-h", "0.5", "--movie", "x.png"]) == 2
     assert "--movie" in capsys.readouterr().err
+    assert cli.main(["flick"]) == 2
+    assert "--k-h is required" in capsys.readouterr().err
+    assert cli.main(["flick", "--k-h", "0.5", "--onset", "0.3", "0.5"]) == 2
+    assert "need --floquet" in capsys.readouterr().err
+    assert cli.main(["flick", "--floquet"]) == 2
+    assert "exactly one of --k-h" in capsys.readouterr().err
+    assert cli.main(["flick", "--floquet", "--k-h", "0.5", "--steps-per-revolution", "20"]) == 2
+    assert "--steps-per-revolution = 20" in capsys.readouterr().err
 
 
 def _law(knee, zero, torque=T_MOTOR):

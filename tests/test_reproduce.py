@@ -114,7 +114,7 @@ def run(out, quick):
 def _stage_files(folder, specs):
     stages = []
     for name, value, sleep, fail in specs:
-        module = f"jaxflick_test_stage_{name}"
+        module = f"jaxflick_test_stage_{name.replace('-', '_')}"
         text = STAGE_FILE.format(name=name, value=value, sleep=sleep, fail=fail)
         (folder / f"{module}.py").write_text(text)
         stages.append((name, module))
@@ -147,6 +147,20 @@ def test_stages_in_worker_processes(tmp_path, monkeypatch):
         reproduce.reproduce(tmp_path / "fail", quick=True, jobs=2)
     assert (tmp_path / "fail" / ".stages" / "e.json").exists()
     assert not (tmp_path / "fail" / ".stages" / "d.json").exists()
+
+
+def test_opt_in_stages_run_only_when_named(tmp_path, monkeypatch):
+    """By default a quick run leaves out the Floquet onset, a full run the flick and the
+    Floquet onset; naming them runs them."""
+    code = tmp_path / "code"
+    code.mkdir()
+    monkeypatch.syspath_prepend(str(code))
+    specs = [(n, 1.0, 0.0, False) for n in ("hook", "flick", "flick-floquet")]
+    monkeypatch.setattr(reproduce, "STAGES", _stage_files(code, specs))
+    assert list(reproduce.reproduce(tmp_path / "q", quick=True)["stages"]) == ["hook", "flick"]
+    assert list(reproduce.reproduce(tmp_path / "f", quick=False)["stages"]) == ["hook"]
+    named = reproduce.reproduce(tmp_path / "n", quick=True, stages=["flick-floquet"])
+    assert list(named["stages"]) == ["flick-floquet"]
 
 
 FIGURES = (

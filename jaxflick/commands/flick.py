@@ -21,7 +21,31 @@ def register(subparsers):
             "cached on disk."
         ),
     )
-    p.add_argument("--k-h", type=float, required=True, help="k_H = EI/(M_M L_H), in (0, 100)")
+    p.add_argument("--k-h", type=float, default=None, help="k_H = EI/(M_M L_H), in (0, 100)")
+    p.add_argument(
+        "--floquet",
+        action="store_true",
+        help="instead of a run: the forward run's periodic orbit at --k-h (Newton-Krylov on "
+        "the once-per-revolution return map) and its leading Floquet multipliers (Arnoldi); "
+        "with --onset LO HI, the onset k_H** where the leading multiplier crosses the unit "
+        "circle. Constant motor torque (--motor-torque); one analysis takes minutes at the "
+        "small resolution",
+    )
+    p.add_argument(
+        "--onset",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        default=None,
+        help="with --floquet: find k_H** in (LO, HI) (soft end unstable, stiff end stable)",
+    )
+    p.add_argument(
+        "--steps-per-revolution",
+        type=int,
+        default=None,
+        help="with --floquet: time steps of the return map per revolution (a multiple of 8; "
+        "default 192)",
+    )
     p.add_argument(
         "--wound-k-h",
         type=float,
@@ -62,9 +86,10 @@ def register(subparsers):
     p.add_argument("--body-width", type=float, default=None, help="body width (um; Table I)")
     p.add_argument(
         "--resolution",
-        choices=("quick", "default", "fine"),
-        default="default",
-        help="(hook, flagellum, body) points: quick 20/12/100, default 20/30/200, fine 40/40/400",
+        choices=("small", "quick", "default", "fine"),
+        default=None,
+        help="(hook, flagellum, body) points: small 6/6/60, quick 20/12/100, default 20/30/200, "
+        "fine 40/40/400 (default: default; with --floquet: small)",
     )
     p.add_argument("--movie", type=Path, default=None, help="write an animation (.gif/.mp4)")
     p.add_argument("--json", type=Path, default=None, help="write the time series as JSON")
@@ -77,18 +102,21 @@ def _main(args: argparse.Namespace) -> int:
 
     from .._io import finite_or_none
     from ..flick import run_flick
-    from ..params import CellBody, Motor
+    from ..params import Motor
 
+    if args.floquet:
+        return _floquet_main(args)
+    if args.onset is not None or args.steps_per_revolution is not None:
+        raise ValueError("--onset and --steps-per-revolution need --floquet")
+    if args.k_h is None:
+        raise ValueError("--k-h is required (the hook stiffness of the run)")
+    if args.resolution is None:
+        args.resolution = "default"
     if args.frames < 3:
         raise ValueError(f"--frames = {args.frames} invalid; must be >= 3")
     if args.movie is not None and args.movie.suffix not in (".gif", ".mp4"):
         raise ValueError(f"--movie = {args.movie} invalid; the suffix must be .gif or .mp4")
-    body = CellBody()
-    if args.body_length is not None or args.body_width is not None:
-        body = CellBody(
-            length=body.length if args.body_length is None else args.body_length * 1e-6,
-            width=body.width if args.body_width is None else args.body_width * 1e-6,
-        )
+    body = _body(args)
     torque = args.motor_torque * 1e-21
     if args.constant_torque:
         motor = Motor(torque)
@@ -151,4 +179,75 @@ def _main(args: argparse.Namespace) -> int:
 
         write_run_movie(args.movie, r, title=f"k_H = {args.k_h}")
         print(f"wrote {args.movie}")
+    return 0
+
+
+def _body(args):
+    from ..params import CellBody
+
+    body = CellBody()
+    if args.body_length is None and args.body_width is None:
+        return body
+    return CellBody(
+        length=body.length if args.body_length is None else args.body_length * 1e-6,
+        width=body.width if args.body_width is None else args.body_width * 1e-6,
+    )
+
+
+def _floquet_main(args: argparse.Namespace) -> int:
+    """`--floquet`: orbit and multipliers at --k-h, or k_H** with --onset."""
+    import numpy as np
+
+    from ..flick import RESOLUTIONS, critical_kh, flick_swimmer, floquet, with_k_h
+    from ..flick._return_map import DEFAULT_PIECES
+    from ..params import Motor
+
+    spr = 192 if args.steps_per_revolution is None else args.steps_per_revolution
+    if spr < 4 * DEFAULT_PIECES or spr % DEFAULT_PIECES:
+        raise ValueError(
+            f"--steps-per-revolution = {spr} invalid; a multiple of {DEFAULT_PIECES}, "
+            f">= {4 * DEFAULT_PIECES}"
+        )
+    if (args.onset is None) == (args.k_h is None):
+        raise ValueError("--floquet needs exactly one of --k-h K or --onset LO HI")
+    n_hook, n_flag, n_body = RESOLUTIONS[args.resolution or "small"]
+    model = flick_swimmer(
+        _body(args),
+        motor=Motor(args.motor_torque * 1e-21),
+        n_hook=n_hook,
+        n_flagellum=n_flag,
+        n_body=n_body,
+    )
+    steps = dict(n_steps=spr // DEFAULT_PIECES, pieces=DEFAULT_PIECES)
+    res = f"resolution {n_hook}/{n_flag}/{n_body} (hook/flagellum/body), {spr} steps/revolution"
+    if args.onset is not None:
+        r = critical_kh(model, k_range=tuple(args.onset), progress=True, **steps)
+        print(
+            f"k_H** = {float(r.k_h):.4f} ({res}); {int(r.iterations)} iterations, "
+            f"{int(r.analyses)} Floquet analyses, {int(r.jvps)} JVPs of the return map"
+        )
+        print(
+            f"critical multiplier {complex(r.multipliers[0]):.5f}: "
+            f"{'complex pair (Neimark-Sacker)' if bool(r.complex_pair) else 'real'}, "
+            f"{float(r.frequency):.1f} Hz relative to the orbit, period "
+            f"{1e3 * float(r.period):.4f} ms"
+        )
+        print(
+            "leading |multiplier| below / above: "
+            f"{abs(complex(r.multipliers_below[0])):.5f} / "
+            f"{abs(complex(r.multipliers_above[0])):.5f}"
+        )
+        return 0
+    fl = floquet(with_k_h(model, args.k_h), **steps)
+    o = fl.orbit
+    print(
+        f"k_H = {args.k_h} ({res}): orbit residual {float(o.residual):.2e} after "
+        f"{int(o.newton_steps)} Newton steps ({int(o.jvps)} JVPs), period "
+        f"{1e3 * float(o.period):.4f} ms; {int(fl.krylov_steps)} Arnoldi steps"
+    )
+    print("leading Floquet multipliers (|.|, Ritz residual):")
+    for z, e in zip(np.asarray(fl.multipliers), np.asarray(fl.ritz_residuals)):
+        print(f"  {complex(z):+.6f}  |{abs(complex(z)):.6f}|  {float(e):.1e}")
+    verdict = "unstable (a flick grows)" if float(fl.spectral_radius) > 1 else "stable"
+    print(f"spectral radius {float(fl.spectral_radius):.6f}: the forward run is {verdict}")
     return 0

@@ -27,7 +27,9 @@ def register(subparsers):
         help="reproduce the paper's figures and numbers into a folder",
         description=(
             "Run the pipeline (hook, hydrodynamics, stability, flexible flagellum, runs; the "
-            "coupled-swimmer flick stage, about an hour, only when named: --stages ... flick) "
+            "coupled-swimmer flick stage, about an hour, only when named: --stages ... flick; "
+            "the coupled model's Floquet onset, about half an hour, only when named, also "
+            "with --quick: --stages flick-floquet) "
             "and write the figures as PNG plus summary.json (results only, the same for the "
             "same inputs and code), timings.json and report.md into --out. Finished stages are "
             "re-used on a second call with the same code; --force redoes them. --quick runs "
@@ -44,7 +46,8 @@ def register(subparsers):
         "--stages",
         nargs="+",
         metavar="NAME",
-        help="run only these stages: hook hydrodynamics stability flexible runs flick",
+        help="run only these stages: hook hydrodynamics stability flexible runs flick "
+        "flick-floquet",
     )
     p.add_argument(
         "--jobs",

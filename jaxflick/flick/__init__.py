@@ -38,6 +38,7 @@ from ._dynamics import unpack as unpack
 from ._floquet import FloquetResult as FloquetResult
 from ._floquet import PeriodicOrbit as PeriodicOrbit
 from ._floquet import floquet as floquet
+from ._floquet import mode_shape as mode_shape
 from ._floquet import periodic_orbit as periodic_orbit
 from ._model import FlickSwimmer as FlickSwimmer
 from ._model import flick_swimmer as flick_swimmer
@@ -105,6 +106,7 @@ __all__ = [
     "ShapeChart",
     "critical_kh",
     "floquet",
+    "mode_shape",
     "periodic_orbit",
     "return_map",
     "shape_chart",

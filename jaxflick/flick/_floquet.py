@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ._dynamics import initial_state, simulate
+from ._dynamics import body_frame_rod, initial_state, simulate, unpack
 from ._krylov import arnoldi, gmres
 from ._model import FlickSwimmer
 from ._return_map import (
@@ -41,7 +41,7 @@ from ._return_map import (
     shape_chart,
 )
 
-__all__ = ["PeriodicOrbit", "periodic_orbit", "FloquetResult", "floquet"]
+__all__ = ["PeriodicOrbit", "periodic_orbit", "FloquetResult", "floquet", "mode_shape"]
 
 
 # ------------------------------------------------------------------------------ the orbit
@@ -322,3 +322,23 @@ def floquet(
         krylov_steps=jnp.asarray(k),
         k_h=orbit.k_h,
     )
+
+
+def mode_shape(model: FlickSwimmer, result: FloquetResult, index: int = 0):
+    """The rod on the orbit and the shape of one Floquet mode, at the section, body axes.
+
+    **Arguments:** `model` (the analysed swimmer), `result` (`floquet`'s), `index` (0: the
+    leading multiplier's mode).
+    **Returns:** `(centreline (N+1, 3) m, displacement (N+1, 3) complex m)`: the orbit's rod
+    nodes (node 0 the hook's joint with the motor) and the mode's node displacement
+    (first-order, the Ritz vector of unit norm in the chart's coordinates; 0 at the joint).
+    """
+    _check_int("index", index, 0)
+    if index >= result.modes.shape[0]:
+        raise ValueError(
+            f"index = {index} is invalid: the result holds {result.modes.shape[0]} modes"
+        )
+    _, _, psi, y, p = unpack(model, result.orbit.state)
+    x, _ = body_frame_rod(model, psi, y, p)
+    d, _ = result.orbit.chart.split(np.asarray(result.modes[index]))
+    return np.asarray(x), np.concatenate([np.zeros((1, 3), complex), np.asarray(d)])

@@ -8,11 +8,14 @@ position) iteration inside a bracket; each k_H's orbit starts from its own warm-
 
 from __future__ import annotations
 
+import sys
+import time
+
 import equinox as eqx
 import jax.numpy as jnp
 
 from .._validate import check_range
-from ._floquet import floquet, periodic_orbit
+from ._floquet import FloquetResult, floquet, periodic_orbit
 from ._model import FlickSwimmer
 from ._return_map import _TWO_PI, DEFAULT_PIECES, DEFAULT_STEPS, _check_int, _check_model
 from ._stiffness import ConstantStiffness
@@ -39,7 +42,9 @@ class CriticalResult(eqx.Module):
     the rate at which the growing mode turns relative to the orbit); `period` (s, of the orbit
     at k_h); `complex_pair` (bool: the critical multiplier is complex, a Neimark-Sacker
     crossing); `residual` (max|multiplier| - 1 at k_h); `analyses` (Floquet analyses run,
-    each an orbit by Newton-Krylov and an Arnoldi iteration); `jvps` (JVPs of P in all).
+    each an orbit by Newton-Krylov and an Arnoldi iteration); `jvps` (JVPs of P in all);
+    `k_values`, `spectral_radii` (analyses,) every analysed k_H and its max|multiplier|, in
+    k_H order; `analysis` (the `FloquetResult` at k_h: orbit, multipliers, modes).
     """
 
     k_h: jnp.ndarray
@@ -55,6 +60,9 @@ class CriticalResult(eqx.Module):
     residual: jnp.ndarray
     analyses: jnp.ndarray
     jvps: jnp.ndarray
+    k_values: jnp.ndarray
+    spectral_radii: jnp.ndarray
+    analysis: FloquetResult
 
 
 def critical_kh(
@@ -69,6 +77,7 @@ def critical_kh(
     n_steps: int = DEFAULT_STEPS,
     richardson: int = 0,
     pieces: int = DEFAULT_PIECES,
+    progress: bool = False,
     **orbit_kwargs,
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
@@ -87,8 +96,8 @@ def critical_kh(
     hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
     (stop when the bracket or the step is below k_tol x k_H); `max_iterations`;
     `n_multipliers`, `krylov_dim`, `n_steps`, `richardson`, `pieces` as `floquet`;
-    `orbit_kwargs` for
-    `periodic_orbit`.
+    `progress` (print each analysis' k_H and max|multiplier| to stderr as it finishes);
+    `orbit_kwargs` for `periodic_orbit`.
     **Returns:** `CriticalResult`.
     **Raises:** `ValueError` for bad arguments or no sign change of g over `k_range`;
     `RuntimeError` if the iteration does not converge.
@@ -101,6 +110,7 @@ def critical_kh(
     check_range("k_tol", k_tol, high=0.1)
     _check_int("max_iterations", max_iterations, 1)
     done = {}  # k -> FloquetResult
+    t0 = time.perf_counter()
 
     def analyse(k):
         # each k_H from its own start (`periodic_orbit`'s warm-up from `initial_state`): the
@@ -112,6 +122,13 @@ def critical_kh(
         )
         fl = floquet(m, n_multipliers=n_multipliers, krylov_dim=krylov_dim, orbit=orbit)
         done[k] = fl
+        if progress:
+            print(
+                f"critical_kh: analysis {len(done)}: k_H = {k:.6f}, max|multiplier| = "
+                f"{float(fl.spectral_radius):.6f} ({time.perf_counter() - t0:.0f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
         return float(fl.spectral_radius) - 1.0
 
     g_hi = analyse(hi)
@@ -169,4 +186,7 @@ def critical_kh(
         residual=jnp.asarray(gc),
         analyses=jnp.asarray(len(done)),
         jvps=jnp.asarray(sum(int(f.orbit.jvps) + int(f.krylov_steps) for f in done.values())),
+        k_values=jnp.asarray(sorted(done)),
+        spectral_radii=jnp.asarray([float(done[k].spectral_radius) for k in sorted(done)]),
+        analysis=fl,
     )

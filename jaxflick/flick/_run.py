@@ -16,8 +16,14 @@ from ._stiffness import ConstantStiffness, WindingStiffness
 
 __all__ = ["RESOLUTIONS", "RUN_MOTOR", "FlickRun", "run_flick"]
 
-#: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`.
-RESOLUTIONS = {"quick": (20, 12, 100), "default": (20, 30, 200), "fine": (40, 40, 400)}
+#: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`; "small" is
+#: the Floquet analysis' test resolution (a 6-node hook: too coarse for a flick's contact).
+RESOLUTIONS = {
+    "small": (6, 6, 60),
+    "quick": (20, 12, 100),
+    "default": (20, 30, 200),
+    "fine": (40, 40, 400),
+}
 
 #: `run_flick`'s default motor: the typical torque, constant up to 1700 Hz (the fastest
 #: rotation measured in swimming V. alginolyticus, Magariyama et al. 1994) and zero at

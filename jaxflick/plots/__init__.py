@@ -6,6 +6,7 @@ state is touched; save with `fig.savefig(path)`. `frame_figure`, `write_movie`,
 """
 
 from ._flick import fig_flick_deflection as fig_flick_deflection
+from ._flick import fig_flick_floquet as fig_flick_floquet
 from ._flick import fig_flick_reorientation as fig_flick_reorientation
 from ._flick import fig_flick_trajectory as fig_flick_trajectory
 from ._flick import write_flick_movie as write_flick_movie

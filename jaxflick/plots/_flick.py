@@ -1,5 +1,6 @@
 """Figures of the simulated flick (beyond the paper): deflection vs time, trajectory,
-reorientation vs body size, and the movie of body, hook and flagellum."""
+reorientation vs body size, the Floquet analysis of the forward run, and the movie of body,
+hook and flagellum."""
 
 from __future__ import annotations
 
@@ -150,3 +151,65 @@ def write_run_movie(path, run, *, title=""):
         n_hook=m.n_hook,
         title=title,
     )
+
+
+def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, note=""):
+    """The coupled swimmer's Floquet analysis: (a) leading multipliers in the complex plane
+    for several k_H, with the unit circle; (b) the spectral radius against k_H, with the
+    onset k_H** where it crosses 1; (c) the leading mode: the orbit's rod at the section and
+    the real and imaginary parts of the mode's displacement (body axes, side and end views).
+
+    **Arguments:** `spectra` list of dicts `k_h`, `multipliers` (complex array); `rho` dict
+    `k_h` (n,), `rho` (n,); `mode` dict `k_h`, `centreline` (N+1, 3) m, `displacement` (N+1,
+    3) complex m, `n_hook` (hook segments: the first n_hook + 1 nodes are the hook);
+    `k_star` (k_H** of this model), `rigid_k_star` (the rigid-flagellum k_H*, for reference);
+    `note` (resolution, map).
+    **Returns:** `Figure`.
+    """
+    fig = Figure(figsize=(10.5, 3.6), constrained_layout=True)
+    ax, bx = fig.add_subplot(1, 4, 1), fig.add_subplot(1, 4, 2)
+    cx, dx = fig.add_subplot(1, 4, 3), fig.add_subplot(1, 4, 4)
+    th = np.linspace(0.0, 2 * np.pi, 200)
+    ax.plot(np.cos(th), np.sin(th), color="0.6", lw=0.8)
+    for i, sp in enumerate(sorted(spectra, key=lambda d: d["k_h"])):
+        z = np.asarray(sp["multipliers"])
+        ax.plot(
+            z.real, z.imag, "o", ms=4, mfc="none", color=f"C{i}", label=f"$k_H$ = {sp['k_h']:.3g}"
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re $\\mu$")
+    ax.set_ylabel("Im $\\mu$")
+    ax.set_title("(a) leading Floquet multipliers", fontsize=8)
+    ax.legend(fontsize=6)
+    order = np.argsort(np.asarray(rho["k_h"]))
+    k, r = np.asarray(rho["k_h"])[order], np.asarray(rho["rho"])[order]
+    bx.plot(k, r, "o-", ms=3, color="C0")
+    bx.axhline(1.0, color="0.6", lw=0.8)
+    if k_star is not None:
+        bx.axvline(k_star, color="C3", ls="--", lw=1, label=f"$k_H^{{**}}$ = {k_star:.3f}")
+    if rigid_k_star is not None:
+        bx.axvline(
+            rigid_k_star, color="0.4", ls=":", lw=1, label=f"rigid $k_H^*$ = {rigid_k_star:.3f}"
+        )
+    bx.set_xlabel("$k_H$")
+    bx.set_ylabel("max |$\\mu$|")
+    bx.set_title("(b) spectral radius", fontsize=8)
+    bx.legend(fontsize=6)
+    x = np.asarray(mode["centreline"]) * 1e6
+    d = np.asarray(mode["displacement"]) * 1e6
+    nh = int(mode["n_hook"])
+    scale = 0.25 * np.ptp(x[:, 0]) / max(float(np.max(np.abs(d))), 1e-30)
+    for axis, (i, j), title in ((cx, (0, 2), "side (x-z)"), (dx, (1, 2), "end (y-z)")):
+        axis.plot(x[: nh + 1, i], x[: nh + 1, j], color="k", lw=2.0, label="hook")
+        axis.plot(x[nh:, i], x[nh:, j], color="0.45", lw=1.0, label="flagellum")
+        for part, style, lab in ((d.real, "C3", "Re mode"), (d.imag, "C0", "Im mode")):
+            y = x + scale * part
+            axis.plot(y[:, i], y[:, j], color=style, lw=0.9, ls="--", label=lab)
+        axis.set_aspect("equal")
+        axis.set_xlabel("xyz"[i] + " (um)")
+        axis.set_ylabel("xyz"[j] + " (um)")
+        axis.set_title(f"(c) leading mode at $k_H$ = {mode['k_h']:.3g}, {title}", fontsize=8)
+    cx.legend(fontsize=6)
+    if note:
+        fig.text(0.995, 0.005, note, fontsize=5.5, color="0.3", ha="right", va="bottom")
+    return fig

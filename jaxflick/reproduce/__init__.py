@@ -34,12 +34,23 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("flexible", "jaxflick.reproduce.flexible"),
     ("runs", "jaxflick.reproduce.runs"),
     ("flick", "jaxflick.reproduce.flick"),
+    ("flick-floquet", "jaxflick.reproduce.flick_floquet"),
 )
 # Stages that a full run does only when named (`stages=[...]`, `--stages`): the coupled
-# swimmer's flick runs take about an hour on 2 cores. Quick runs do every stage.
-OPT_IN_FULL = ("flick",)
+# swimmer's flick runs take about an hour on 2 cores, its Floquet onset about half an hour.
+OPT_IN_FULL = ("flick", "flick-floquet")
+# Stages that a quick run too does only when named (the Floquet onset: about 15 minutes).
+OPT_IN_QUICK = ("flick-floquet",)
 # Order in which worker processes take stages (`jobs` > 1): the longest first.
-LONGEST_FIRST = ("flick", "stability", "runs", "flexible", "hydrodynamics", "hook")
+LONGEST_FIRST = (
+    "flick",
+    "flick-floquet",
+    "stability",
+    "runs",
+    "flexible",
+    "hydrodynamics",
+    "hook",
+)
 
 
 def _run_stage(module: str, out: str, quick: bool) -> tuple[dict, dict]:
@@ -127,8 +138,8 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None, job
     - `quick`: the same models at coarse resolutions (minutes; the resolutions are in the
       summary).
     - `force`: ignore finished stages.
-    - `stages`: names to run, in pipeline order (default: all in quick mode; all but
-      `OPT_IN_FULL` in full mode).
+    - `stages`: names to run, in pipeline order (default: all but `OPT_IN_QUICK` in quick
+      mode; all but `OPT_IN_FULL` in full mode).
     - `jobs`: stages run at once, each in its own worker process (1: one after the other in
       this process).
 
@@ -154,7 +165,8 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None, job
             raise ValueError(f"stages = {unknown} unknown; valid stages are {names}")
     _check_writable(out)
     if stages is None:
-        stages = names if quick else [n for n in names if n not in OPT_IN_FULL]
+        opt_in = OPT_IN_QUICK if quick else OPT_IN_FULL
+        stages = [n for n in names if n not in opt_in]
     chosen = [(n, m) for n, m in STAGES if n in stages]
     summary = {"jaxflick_version": __version__, "code_hash": version, "quick": quick, "stages": {}}
     summary_path = out / "summary.json"

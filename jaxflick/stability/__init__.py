@@ -43,6 +43,7 @@ from ._critical import kh_sensitivities as kh_sensitivities
 from ._crosscheck import LineMap as LineMap
 from ._crosscheck import line_map as line_map
 from ._crosscheck import section_points as section_points
+from ._map import FLOQUET_RESULTS as FLOQUET_RESULTS
 from ._map import FloquetResult as FloquetResult
 from ._map import PrecessionSweep as PrecessionSweep
 from ._map import fixed_point as fixed_point
@@ -58,6 +59,7 @@ from ._stokeslet import stokeslet_resistances as stokeslet_resistances
 __all__ = [
     "CRITICAL_RESULTS",
     "CriticalResult",
+    "FLOQUET_RESULTS",
     "FloquetResult",
     "LineMap",
     "PrecessionSweep",

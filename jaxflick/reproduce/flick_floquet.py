@@ -1,0 +1,95 @@
+"""Reproduce stage `flick-floquet` (beyond the paper): the onset of the flick in the coupled
+body + hook + flagellum model by Floquet analysis of the forward run.
+
+`flick.critical_kh`: the relative periodic orbit of the forward run (Newton-Krylov on the
+once-per-revolution return map), its leading Floquet multipliers (Arnoldi) and the k_H**
+where the leading pair leaves the unit circle (Illinois iteration on max|multiplier| - 1).
+At the small test resolution (hook 6, flagellum 6, body 60 points; constant motor torque):
+192 map steps per revolution in full mode, 96 in quick mode; one resolution only (the
+change of k_H** to the next finer resolution is not computed by this stage). Writes
+fig_flick_floquet.png (multipliers on both sides of the onset, max|multiplier| against
+k_H, the critical mode) and compares k_H** with the rigid-flagellum k_H* of the `stability`
+stage's model (the Stokeslet swimmer with the linear hook fit), computed here again. An
+opt-in stage in both modes (`--stages flick-floquet`): it takes about half an hour.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .._io import save_figure
+from ._paper import KH_STAR
+
+RESOLUTION = "small"
+K_RANGE = (0.35, 0.45)  # soft end unstable, stiff end stable at both maps below
+STEPS = {False: (24, 8), True: (12, 8)}  # (steps per piece, pieces) per revolution
+K_TOL = {False: 1e-4, True: 1e-3}
+
+
+def run(out: Path, quick: bool) -> dict:
+    from .. import params, stability, swim
+    from ..flick import RESOLUTIONS, critical_kh, flick_swimmer, mode_shape
+    from ..plots import fig_flick_floquet
+
+    out = Path(out)
+    n_hook, n_flag, n_body = RESOLUTIONS[RESOLUTION]
+    model = flick_swimmer(n_hook=n_hook, n_flagellum=n_flag, n_body=n_body)
+    n_steps, pieces = STEPS[quick]
+    crit = critical_kh(
+        model, k_range=K_RANGE, n_steps=n_steps, pieces=pieces, k_tol=K_TOL[quick], progress=True
+    )
+    rigid = swim.Swimmer.from_params(
+        params.CellBody(), params.Flagellum(), params.Fluid(), swim.LinearHook()
+    )
+    k_rigid = float(stability.critical_kh(rigid).k_h)
+    k_star = float(crit.k_h)
+    x, d = mode_shape(model, crit.analysis)
+    below, above = (k_star * (1 - 0.05), k_star * (1 + 0.05))
+    note = (
+        f"coupled model at hook/flagellum/body {n_hook}/{n_flag}/{n_body} points, "
+        f"{n_steps * pieces} map steps per revolution, constant motor torque"
+    )
+    fig = fig_flick_floquet(
+        [
+            dict(k_h=below, multipliers=np.asarray(crit.multipliers_below)),
+            dict(k_h=k_star, multipliers=np.asarray(crit.multipliers)),
+            dict(k_h=above, multipliers=np.asarray(crit.multipliers_above)),
+        ],
+        dict(k_h=np.asarray(crit.k_values), rho=np.asarray(crit.spectral_radii)),
+        dict(k_h=k_star, centreline=x, displacement=d, n_hook=n_hook),
+        k_star=k_star,
+        rigid_k_star=k_rigid,
+        note=note,
+    )
+    save_figure(fig, out / "fig_flick_floquet.png")
+    lead = complex(crit.multipliers[0])
+    return {
+        "resolution": dict(
+            n_hook=n_hook,
+            n_flagellum=n_flag,
+            n_body=n_body,
+            steps_per_revolution=n_steps * pieces,
+            k_tol=K_TOL[quick],
+        ),
+        "coupled_kh_star": {
+            "ours": k_star,
+            "paper": KH_STAR,
+            "note": "k_H** of the coupled model (flexible hook and flagellum, free body) at "
+            "the small test resolution vs the paper's rigid-flagellum k_H*; the change to the "
+            "next finer resolution is not computed",
+        },
+        "coupled_kh_star_resolution_change": None,
+        "rigid_kh_star": k_rigid,
+        "critical_multiplier": [lead.real, lead.imag],
+        "complex_pair": bool(crit.complex_pair),
+        "frequency_hz": float(crit.frequency),
+        "period_ms": 1e3 * float(crit.period),
+        "spectral_radius_below": float(np.abs(np.asarray(crit.multipliers_below)[0])),
+        "spectral_radius_above": float(np.abs(np.asarray(crit.multipliers_above)[0])),
+        "k_values": [float(k) for k in np.asarray(crit.k_values)],
+        "spectral_radii": [float(r) for r in np.asarray(crit.spectral_radii)],
+        "analyses": int(crit.analyses),
+        "jvps": int(crit.jvps),
+    }
