@@ -179,9 +179,13 @@ FIGURES = (
 
 @pytest.mark.validation
 def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monkeypatch, capsys):
-    """`jaxflick reproduce --quick` twice, each from a cold cache: every figure, the same
-    summary.json byte for byte; a third call re-uses every finished stage."""
+    """`jaxflick reproduce --quick` twice, each from a cold array cache (every result
+    recomputed): every figure, the same summary.json byte for byte; a third call re-uses
+    every finished stage. The two share one empty persistent compilation cache, so the
+    second runs the first's compiled code loaded from disk: that must not change a number
+    either."""
     runs = []
+    monkeypatch.setenv("JAXFLICK_COMPILATION_CACHE", str(tmp_path / "xla"))
     for i in range(2):
         monkeypatch.setenv("JAXFLICK_CACHE", str(tmp_path / f"cache{i}"))
         out = tmp_path / f"results{i}"

@@ -197,7 +197,8 @@ def test_gradient_of_endpoint_displacement_wrt_EI():
 
     def disp(ei, loop="scan"):
         r = eqx.tree_at(lambda r: (r.EI, r.GJ), rod, (ei, ei))
-        sol = R.simulate(r, cp, base, ts, rtol=1e-6, atol=1e-6, loop=loop, max_steps=1500)
+        # about 310 steps are taken; reverse mode runs the scan over all max_steps
+        sol = R.simulate(r, cp, base, ts, rtol=1e-6, atol=1e-6, loop=loop, max_steps=400)
         return R.endpoint_displacement(r, base, sol)[-1]
 
     ei = float(FL.EI)
