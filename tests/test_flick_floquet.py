@@ -1,7 +1,8 @@
 """Tests of the coupled swimmer's Floquet analysis (`jaxflick.flick` return map, periodic
 orbit, multipliers, k_H**), at a small resolution (hook 6, flagellum 6, body 60).
 
-Fast: the Krylov helpers against dense linear algebra, bad input. Slow, not run by CI (they
+Fast: the Krylov helpers against dense linear algebra, the onset search (`critical_kh`) on
+a stand-in analysis with a known root, bad input. Slow, not run by CI (they
 share one compiled revolution with its tangent, whose compilation takes minutes): the
 shape chart, the return map against `simulate`, its JVP against finite differences, the
 fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues of the dense
@@ -224,6 +225,62 @@ def test_arnoldi_multipliers_match_dense_jacobian(multipliers, jac):
     for w in lam[:6]:
         assert np.min(np.abs(got - w)) < 1e-6
     assert float(fl.spectral_radius) == pytest.approx(np.abs(lam[0]), abs=1e-6)
+
+
+class _FakeOrbit:
+    def __init__(self, k):
+        self.period = jnp.asarray(1e-3 * (1 + k))  # s, any smooth function of k
+        self.jvps = jnp.asarray(3)
+
+
+class _FakeFloquet:
+    """A Floquet result whose leading multipliers are a complex pair of modulus rho(k)."""
+
+    def __init__(self, model, orbit, k, rho):
+        lead = rho(k) * np.exp(0.165j)
+        self.multipliers = jnp.asarray([lead, np.conj(lead), 0.3, 0.1])
+        self.spectral_radius = jnp.asarray(abs(lead))
+        self.angle = jnp.asarray(0.165)
+        self.orbit = orbit
+        self.krylov_steps = jnp.asarray(5)
+        self.k_h = jnp.asarray(k)
+
+
+def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch):
+    """The onset search on a stand-in analysis with a known answer (the orbit and the
+    multipliers replaced by rho(k) = exp(2 (k0 - k)), root k0 = 0.39): it finds k0 to
+    k_tol, brackets it, and reports the pair, its frequency and every analysed k."""
+    from jaxflick.flick import _onset
+
+    k0 = 0.39
+
+    def rho(k):
+        return float(np.exp(2.0 * (k0 - k)))
+
+    def per_k(m):
+        return float(m.k_h(0.0))
+
+    monkeypatch.setattr(_onset, "periodic_orbit", lambda m, **kw: _FakeOrbit(per_k(m)))
+    monkeypatch.setattr(
+        _onset,
+        "floquet",
+        lambda m, orbit, **kw: _FakeFloquet(m, orbit, per_k(m), rho),
+    )
+    r = F.critical_kh(model, k_range=(0.35, 0.45), k_tol=1e-7)
+    k = float(r.k_h)
+    assert k == pytest.approx(k0, rel=1e-6)
+    assert abs(float(r.residual)) < 1e-6
+    lo, hi = np.asarray(r.bracket)
+    assert lo <= k <= hi
+    assert abs(complex(r.multipliers_below[0])) > 1 > abs(complex(r.multipliers_above[0]))
+    assert bool(r.complex_pair)
+    assert float(r.frequency) == pytest.approx(0.165 / (2 * np.pi * 1e-3 * (1 + k)), rel=1e-6)
+    ks = np.asarray(r.k_values)
+    assert np.all(np.diff(ks) > 0) and ks.size == int(r.analyses)
+    np.testing.assert_allclose(np.asarray(r.spectral_radii), [rho(x) for x in ks], rtol=1e-9)
+    assert int(r.iterations) <= 8  # Illinois: superlinear
+    with pytest.raises(ValueError, match="does not bracket"):
+        F.critical_kh(model, k_range=(0.40, 0.45))
 
 
 def test_bad_input(model):
