@@ -17,7 +17,7 @@ from ._stiffness import ConstantStiffness, WindingStiffness
 __all__ = ["RESOLUTIONS", "RUN_MOTOR", "FlickRun", "run_flick"]
 
 #: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`; "small" is
-#: the Floquet analysis' test resolution (a 6-node hook: too coarse for a flick's contact).
+#: the Floquet analysis' test resolution (6 hook segments: too coarse for a flick's contact).
 RESOLUTIONS = {
     "small": (6, 6, 60),
     "quick": (20, 12, 100),
