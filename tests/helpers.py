@@ -104,8 +104,10 @@ def rod_stiffness_symbol(k, ds, ei, ga):
 
 
 def host_callbacks(fn, *args) -> int:
-    """Number of host callbacks (pure_callback, io_callback, debug callbacks) in the program
-    `fn(*args)` traces to. A program with any is never written to JAX's persistent
-    compilation cache, so every new process recompiles it."""
-    text = str(jax.make_jaxpr(fn)(*args))
-    return sum(text.count(name) for name in ("pure_callback[", "io_callback[", "debug_callback["))
+    """Number of host callbacks (Python callbacks from the compiled code: eqx.error_if,
+    pure_callback, debug prints) in the program `jax.jit(fn)(*args)` lowers to. A program
+    with any is never written to JAX's persistent compilation cache, so every new process
+    recompiles it. Counted in the lowered module: some library primitives (lineax's linear
+    solve) only add theirs when lowered."""
+    text = jax.jit(fn).lower(*args).as_text()
+    return text.count("python_cpu_callback")

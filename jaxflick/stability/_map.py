@@ -120,23 +120,45 @@ FLOQUET_RESULTS = (
 
 
 def _fixed_point(sw, Rc, Rf, hk, c0, n_steps, rtol, atol, max_steps):
-    """Fixed point of the map (optimistix Newton). Returns (c, steps, failed): the solver
-    reports failure as a flag (no host callback in the compiled program)."""
+    """Fixed point of the map (optimistix Newton). Returns (c, steps, failed): failure is a
+    flag, not a raise, and the derivative comes from the implicit function theorem written
+    here (`_fixed_point_jvp`), so the compiled program holds no host callback (optimistix's
+    ImplicitAdjoint solves its tangent system with lineax's raising `linear_solve`)."""
+    return _fixed_point_ift(
+        (sw, Rc, Rf, hk), c0, n_steps=n_steps, rtol=rtol, atol=atol, max_steps=max_steps
+    )
 
-    def resid(c, args):
-        del args
-        return _map(sw, Rc, Rf, hk, c, n_steps)[0] - c
+
+@eqx.filter_custom_jvp
+def _fixed_point_ift(args, c0, *, n_steps, rtol, atol, max_steps):
+    def resid(c, _):
+        return _map(*args, c, n_steps)[0] - c
 
     sol = optx.root_find(
-        resid,
-        optx.Newton(rtol=rtol, atol=atol),
-        c0,
-        max_steps=max_steps,
-        adjoint=optx.ImplicitAdjoint(),
-        throw=False,
+        resid, optx.Newton(rtol=rtol, atol=atol), c0, max_steps=max_steps, throw=False
     )
     failed = (sol.result != optx.RESULTS.successful) | ~jnp.all(jnp.isfinite(sol.value))
     return sol.value, sol.stats["num_steps"], failed
+
+
+@_fixed_point_ift.def_jvp
+def _fixed_point_jvp(primals, tangents, *, n_steps, rtol, atol, max_steps):
+    """dc* = (I - dP/dc)^-1 (dP/dargs . dargs) at the fixed point c* = P(c*, args)."""
+    args, c0 = primals
+    c, nit, failed = _fixed_point_ift(
+        args, c0, n_steps=n_steps, rtol=rtol, atol=atol, max_steps=max_steps
+    )
+    diff, static = eqx.partition(args, eqx.is_inexact_array)
+    t_diff = jax.tree_util.tree_map(
+        lambda p, t: None if p is None else (jnp.zeros_like(p) if t is None else t),
+        diff,
+        tangents[0],
+        is_leaf=lambda x: x is None,
+    )
+    _, dP = jax.jvp(lambda d: _map(*eqx.combine(d, static), c, n_steps)[0], (diff,), (t_diff,))
+    J = jax.jacfwd(lambda x: _map(*args, x, n_steps)[0])(c)
+    dc = jnp.linalg.solve(jnp.eye(c.shape[0]) - J, dP)
+    return (c, nit, failed), (dc, None, None)
 
 
 def _floquet_core(sw, k_h, n_steps, rtol, atol, max_steps):
