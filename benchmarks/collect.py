@@ -15,6 +15,7 @@ ORDER = (
     "flick_floquet_convergence_quick_pieces",
     "flick_floquet_convergence_quick_pieces_kh042",
     "flick_floquet_convergence_quick_pieces_kh035",
+    "flick_floquet_onset_small",
     "sweep",
     "fit_recovery",
     "peers",

@@ -283,6 +283,22 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
         F.critical_kh(model, k_range=(0.40, 0.45))
 
 
+@pytest.mark.slow
+def test_critical_kh_small_resolution(model):
+    """k_H** of the small model with the default map (192 steps per revolution): the
+    leading pair on the unit circle at k_H**, outside it below and inside above, a complex
+    pair, inside the bracket (0.35, 0.42) that the step-extrapolated maps give
+    (benchmarks/results_flick_floquet_convergence_quick_pieces*.md). About an hour on 2
+    cores (nine analyses)."""
+    r = F.critical_kh(model, k_range=(0.35, 0.42), k_tol=1e-4, progress=True)
+    k = float(r.k_h)
+    print(f"\nk_H** = {k:.4f}, pair {complex(r.multipliers[0]):.5f}, {float(r.frequency):.1f} Hz")
+    assert 0.35 < k < 0.42
+    assert abs(float(r.residual)) < 2e-3
+    assert abs(complex(r.multipliers_below[0])) > 1 > abs(complex(r.multipliers_above[0]))
+    assert bool(r.complex_pair)
+
+
 def test_bad_input(model):
     m = F.flick_swimmer(
         **SMALL,

@@ -82,10 +82,11 @@ def critical_kh(
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
 
-    Not yet validated: the leading multiplier of the fixed-step map changes with `n_steps`,
-    `pieces` and `richardson` at the resolutions tried, and no test has run this function;
-    check its convergence in them (`floquet`, benchmarks/flick_floquet.py --convergence)
-    before trusting a k_H** from it.
+    The search is tested on a stand-in analysis with a known root; the multipliers of the
+    fixed-step map change with `n_steps`, `pieces` and `richardson` (at the small resolution
+    they converge only near 200 steps per revolution, the default), and k_H** has been
+    computed at the small resolution only (benchmarks/results_flick_floquet*.md): check its
+    convergence before trusting a k_H** at another resolution.
 
     The root of g(k_H) = max|multiplier|(k_H) - 1 of `floquet`, inside `k_range` (the soft
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
