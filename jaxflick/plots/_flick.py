@@ -154,10 +154,11 @@ def write_run_movie(path, run, *, title=""):
 
 
 def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, note=""):
-    """The coupled swimmer's Floquet analysis: (a) leading multipliers in the complex plane
-    for several k_H, with the unit circle; (b) the spectral radius against k_H, with the
-    onset k_H** where it crosses 1; (c) the leading mode: the orbit's rod at the section and
-    the real and imaginary parts of the mode's displacement (body axes, side and end views).
+    """The coupled swimmer's Floquet analysis: (a) the leading multipliers near the unit
+    circle for several k_H (the rest listed by modulus); (b) the spectral radius against k_H,
+    with the onset k_H** where it crosses 1; (c, d) the leading mode: the orbit's rod at the
+    section and the real and imaginary parts of the mode's displacement (body axes, side and
+    end views).
 
     **Arguments:** `spectra` list of dicts `k_h`, `multipliers` (complex array); `rho` dict
     `k_h` (n,), `rho` (n,); `mode` dict `k_h`, `centreline` (N+1, 3) m, `displacement` (N+1,
@@ -166,21 +167,28 @@ def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, not
     `note` (resolution, map).
     **Returns:** `Figure`.
     """
-    fig = Figure(figsize=(10.5, 3.6), constrained_layout=True)
-    ax, bx = fig.add_subplot(1, 4, 1), fig.add_subplot(1, 4, 2)
-    cx, dx = fig.add_subplot(1, 4, 3), fig.add_subplot(1, 4, 4)
-    th = np.linspace(0.0, 2 * np.pi, 200)
+    fig = Figure(figsize=(9.0, 7.2), constrained_layout=True)
+    ax, bx, cx, dx = (fig.add_subplot(2, 2, i) for i in (1, 2, 3, 4))
+    spectra = sorted(spectra, key=lambda d: d["k_h"])
+    lead = np.concatenate([np.asarray(sp["multipliers"])[:2] for sp in spectra])
+    others = np.concatenate([np.abs(np.asarray(sp["multipliers"])[2:]) for sp in spectra])
+    half = 1.3 * max(float(np.max(np.abs(lead.imag))), 0.02)
+    th = np.linspace(0.0, 2 * np.pi, 2000)
     ax.plot(np.cos(th), np.sin(th), color="0.6", lw=0.8)
-    for i, sp in enumerate(sorted(spectra, key=lambda d: d["k_h"])):
-        z = np.asarray(sp["multipliers"])
+    for i, sp in enumerate(spectra):
+        z = np.asarray(sp["multipliers"])[:2]
         ax.plot(
-            z.real, z.imag, "o", ms=4, mfc="none", color=f"C{i}", label=f"$k_H$ = {sp['k_h']:.3g}"
+            z.real, z.imag, "o", ms=6, mfc="none", color=f"C{i}", label=f"$k_H$ = {sp['k_h']:.3g}"
         )
-    ax.set_aspect("equal")
+    ax.set_xlim(1.0 - 1.2 * half, 1.0 + 0.6 * half)
+    ax.set_ylim(-half, half)
     ax.set_xlabel("Re $\\mu$")
     ax.set_ylabel("Im $\\mu$")
-    ax.set_title("(a) leading Floquet multipliers", fontsize=8)
-    ax.legend(fontsize=6)
+    title = "(a) leading Floquet multipliers and the unit circle"
+    if others.size:
+        title += f"\nthe others: |$\\mu$| <= {float(np.max(others)):.2g}"
+    ax.set_title(title, fontsize=8)
+    ax.legend(fontsize=7)
     order = np.argsort(np.asarray(rho["k_h"]))
     k, r = np.asarray(rho["k_h"])[order], np.asarray(rho["rho"])[order]
     bx.plot(k, r, "o-", ms=3, color="C0")
@@ -193,23 +201,24 @@ def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, not
         )
     bx.set_xlabel("$k_H$")
     bx.set_ylabel("max |$\\mu$|")
-    bx.set_title("(b) spectral radius", fontsize=8)
-    bx.legend(fontsize=6)
+    bx.set_title("(b) spectral radius of the orbit", fontsize=8)
+    bx.legend(fontsize=7)
     x = np.asarray(mode["centreline"]) * 1e6
     d = np.asarray(mode["displacement"]) * 1e6
     nh = int(mode["n_hook"])
-    scale = 0.25 * np.ptp(x[:, 0]) / max(float(np.max(np.abs(d))), 1e-30)
-    for axis, (i, j), title in ((cx, (0, 2), "side (x-z)"), (dx, (1, 2), "end (y-z)")):
+    scale = 0.15 * np.ptp(x[:, 0]) / max(float(np.max(np.abs(d))), 1e-30)
+    views = ((cx, (0, 2), "(c)", "side"), (dx, (1, 2), "(d)", "end"))
+    for axis, (i, j), tag, view in views:
         axis.plot(x[: nh + 1, i], x[: nh + 1, j], color="k", lw=2.0, label="hook")
         axis.plot(x[nh:, i], x[nh:, j], color="0.45", lw=1.0, label="flagellum")
-        for part, style, lab in ((d.real, "C3", "Re mode"), (d.imag, "C0", "Im mode")):
+        for part, style, lab in ((d.real, "C3", "+ Re mode"), (d.imag, "C0", "+ Im mode")):
             y = x + scale * part
             axis.plot(y[:, i], y[:, j], color=style, lw=0.9, ls="--", label=lab)
-        axis.set_aspect("equal")
+        axis.set_aspect("equal", adjustable="datalim")
         axis.set_xlabel("xyz"[i] + " (um)")
         axis.set_ylabel("xyz"[j] + " (um)")
-        axis.set_title(f"(c) leading mode at $k_H$ = {mode['k_h']:.3g}, {title}", fontsize=8)
-    cx.legend(fontsize=6)
+        axis.set_title(f"{tag} leading mode at $k_H$ = {mode['k_h']:.3g}, {view} view", fontsize=8)
+    cx.legend(fontsize=7)
     if note:
-        fig.text(0.995, 0.005, note, fontsize=5.5, color="0.3", ha="right", va="bottom")
+        fig.text(0.995, 0.003, note, fontsize=6, color="0.3", ha="right", va="bottom")
     return fig
