@@ -197,7 +197,8 @@ def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monke
     assert (out / "movie_flick.gif").stat().st_size > 10_000
     summary = json.loads(runs[0])
     assert summary["quick"] is True
-    assert list(summary["stages"]) == [n for n, _ in reproduce.STAGES]
+    quick_stages = [n for n, _ in reproduce.STAGES if n not in reproduce.OPT_IN_QUICK]
+    assert list(summary["stages"]) == quick_stages
     assert summary["stages"]["stability"]["resolution"] == {
         "body_kwargs": {"n": 200},
         "flagellum_kwargs": {"n_per_ring": 5, "max_spacing_ratio": 1.3},
@@ -208,7 +209,7 @@ def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monke
     capsys.readouterr()
     assert cli.main(["reproduce", "--out", str(out), "--quick"]) == 0
     captured = capsys.readouterr()
-    assert (captured.out + captured.err).count("re-used") == len(reproduce.STAGES)
+    assert (captured.out + captured.err).count("re-used") == len(quick_stages)
     assert (out / "summary.json").read_text() == runs[1]
 
 
