@@ -116,6 +116,7 @@ def test_a_failed_write_keeps_the_result(tmp_path):
     assert len(calls) == 1 and r["R"].shape == (2, 3)
 
 
+@pytest.mark.validation
 def test_second_process_reuses_compiled_code(tmp_path):
     """JAX's persistent compilation cache under the package cache folder: a second process
     loads the compiled function instead of compiling it."""

@@ -129,6 +129,7 @@ def test_rigid_swimmer_matches_hydrodynamics_issue(model):
     assert float(ours.xi[3]) == pytest.approx(wx_ref, rel=0.03)
 
 
+@pytest.mark.validation
 def test_schur_route_equals_whole_mobility_route(model):
     """The dynamics' Schur-complement solve with a rigid rod (loads from the whole rigid
     system) reproduces the whole-mobility rigid swimmer: feed the rigid solution's rod loads
@@ -327,6 +328,7 @@ def test_motor_resists_past_its_zero_torque_speed(model):
     assert np.all(F.balance_residual(law, 0.0, v) < 1e-8)
 
 
+@pytest.mark.validation
 def test_hook_contact_detects_a_loop(model):
     """Straight and quarter-circle hooks are valid; a hook bent into a closed loop touches
     itself (clearance 0) and its curvature radius L_H / (2 pi) = 1.6 hook radii."""
@@ -355,6 +357,7 @@ def test_hook_contact_detects_a_loop(model):
     assert clear < 0.05
 
 
+@pytest.mark.validation
 def test_contact_forces_are_internal_and_repel(model):
     """No contact in the reference; the flagellum's tip put 20 nm beside the hook's middle is
     repelled by the hook nodes it overlaps (k x overlap each, along the pair's line; the

@@ -85,6 +85,7 @@ def _prec(omega, cone, rate):
     return R.PrecessingRotation(omega=omega, cone_angle=cone, precession_rate=rate)
 
 
+@pytest.mark.validation
 def test_helix_at_rest_stays_at_rest(helix10, coupling):
     base = _prec(0.0, 0.0, 0.0)
     # two saved times, as the stiff-rod test below: one compiled program serves both

@@ -198,6 +198,7 @@ def test_failures_return_codes_or_raise_with_the_reason(sw):
         st.critical_kh(sw, k_range=(1.0, 2.0))
 
 
+@pytest.mark.validation
 def test_compiled_programs_have_no_host_callbacks(sw):
     """The Floquet and k_H* programs report failures as codes (checked in Python), so they
     hold no host callback and JAX's persistent cache can store them."""
