@@ -58,6 +58,7 @@ def test_return_map_converges_at_fifth_order(sw):
     assert errs[-1] < 1e-9
 
 
+@pytest.mark.validation
 def test_fixed_point_and_jacobian(sw, flo):
     for k, fr in flo.items():
         cn, T = st.return_map(sw, k, fr.c)
@@ -70,6 +71,7 @@ def test_fixed_point_and_jacobian(sw, flo):
         np.testing.assert_allclose(T, fr.period, rtol=1e-10)
 
 
+@pytest.mark.validation
 def test_orbit_stable_above_unstable_below(flo):
     f1, f36 = flo[1.0], flo[0.36]
     print(
@@ -186,6 +188,7 @@ def test_critical_kh_batch_one_compile(sw, crit):
         st.critical_kh_batch(sw, R[0])
 
 
+@pytest.mark.validation
 def test_failures_return_codes_or_raise_with_the_reason(sw):
     """A non-finite k_h (no fixed point), a k_range with no crossing: a code, or a raise."""
     fl = st.floquet(sw, float("nan"), throw=False)
