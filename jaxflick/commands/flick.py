@@ -198,11 +198,19 @@ def _floquet_main(args: argparse.Namespace) -> int:
     """`--floquet`: orbit and multipliers at --k-h, or k_H** with --onset."""
     import numpy as np
 
-    from ..flick import RESOLUTIONS, critical_kh, flick_swimmer, floquet, with_k_h
-    from ..flick._return_map import DEFAULT_PIECES
+    from ..flick import (
+        DEFAULT_PIECES,
+        DEFAULT_STEPS,
+        RESOLUTIONS,
+        critical_kh,
+        flick_swimmer,
+        floquet,
+        with_k_h,
+    )
     from ..params import Motor
 
-    spr = 192 if args.steps_per_revolution is None else args.steps_per_revolution
+    spr = args.steps_per_revolution
+    spr = DEFAULT_STEPS * DEFAULT_PIECES if spr is None else spr
     if spr < 4 * DEFAULT_PIECES or spr % DEFAULT_PIECES:
         raise ValueError(
             f"--steps-per-revolution = {spr} invalid; a multiple of {DEFAULT_PIECES}, "

@@ -48,6 +48,8 @@ from ._model import swimmer_rod as swimmer_rod
 from ._onset import CriticalResult as CriticalResult
 from ._onset import critical_kh as critical_kh
 from ._onset import with_k_h as with_k_h
+from ._return_map import DEFAULT_PIECES as DEFAULT_PIECES
+from ._return_map import DEFAULT_STEPS as DEFAULT_STEPS
 from ._return_map import Revolution as Revolution
 from ._return_map import ShapeChart as ShapeChart
 from ._return_map import return_map as return_map
@@ -64,6 +66,8 @@ from ._stiffness import ConstantStiffness as ConstantStiffness
 from ._stiffness import WindingStiffness as WindingStiffness
 
 __all__ = [
+    "DEFAULT_PIECES",
+    "DEFAULT_STEPS",
     "RESOLUTIONS",
     "SIMULATE_RESULTS",
     "FlickRun",

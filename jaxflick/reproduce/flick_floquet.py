@@ -24,29 +24,42 @@ from ._paper import KH_STAR
 
 RESOLUTION = "small"
 K_RANGE = (0.35, 0.45)  # soft end unstable, stiff end stable at both maps below
-STEPS = {False: (24, 8), True: (12, 8)}  # (steps per piece, pieces) per revolution
 K_TOL = {False: 1e-4, True: 1e-3}
+PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
 
 
 def run(out: Path, quick: bool) -> dict:
-    from .. import params, stability, swim
-    from ..flick import RESOLUTIONS, critical_kh, flick_swimmer, mode_shape
+    from .. import stability
+    from ..flick import (
+        DEFAULT_PIECES,
+        DEFAULT_STEPS,
+        RESOLUTIONS,
+        critical_kh,
+        flick_swimmer,
+        mode_shape,
+    )
     from ..plots import fig_flick_floquet
+    from .stability import build_swimmer
 
     out = Path(out)
     n_hook, n_flag, n_body = RESOLUTIONS[RESOLUTION]
     model = flick_swimmer(n_hook=n_hook, n_flagellum=n_flag, n_body=n_body)
-    n_steps, pieces = STEPS[quick]
+    # full mode: the default map; quick mode: half its steps per piece
+    n_steps, pieces = (DEFAULT_STEPS // 2 if quick else DEFAULT_STEPS), DEFAULT_PIECES
     crit = critical_kh(
-        model, k_range=K_RANGE, n_steps=n_steps, pieces=pieces, k_tol=K_TOL[quick], progress=True
+        model,
+        k_range=K_RANGE,
+        probe=PROBE,
+        n_steps=n_steps,
+        pieces=pieces,
+        k_tol=K_TOL[quick],
+        progress=True,
     )
-    rigid = swim.Swimmer.from_params(
-        params.CellBody(), params.Flagellum(), params.Fluid(), swim.LinearHook()
-    )
+    rigid, _ = build_swimmer(quick=False)  # the stability stage's full-mode model
     k_rigid = float(stability.critical_kh(rigid).k_h)
     k_star = float(crit.k_h)
     x, d = mode_shape(model, crit.analysis)
-    below, above = (k_star * (1 - 0.05), k_star * (1 + 0.05))
+    below, above = (k_star * (1 - PROBE), k_star * (1 + PROBE))
     note = (
         f"coupled model at hook/flagellum/body {n_hook}/{n_flag}/{n_body} points, "
         f"{n_steps * pieces} map steps per revolution, constant motor torque"
