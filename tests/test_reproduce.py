@@ -17,6 +17,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from jaxflick import _io, cli, reproduce  # noqa: E402
+from jaxflick.reproduce import flick as flick_stage  # noqa: E402
 from jaxflick.reproduce import hook as hook_stage  # noqa: E402
 from jaxflick.reproduce import runs as runs_stage  # noqa: E402
 from jaxflick.reproduce._report import write_report  # noqa: E402
@@ -150,17 +151,17 @@ def test_stages_in_worker_processes(tmp_path, monkeypatch):
 
 
 def test_opt_in_stages_run_only_when_named(tmp_path, monkeypatch):
-    """By default a quick run leaves out the Floquet onset, a full run the flick and the
+    """By default a run, quick or full, leaves out the coupled swimmer's flick runs and its
     Floquet onset; naming them runs them."""
     code = tmp_path / "code"
     code.mkdir()
     monkeypatch.syspath_prepend(str(code))
     specs = [(n, 1.0, 0.0, False) for n in ("hook", "flick", "flick-floquet")]
     monkeypatch.setattr(reproduce, "STAGES", _stage_files(code, specs))
-    assert list(reproduce.reproduce(tmp_path / "q", quick=True)["stages"]) == ["hook", "flick"]
+    assert list(reproduce.reproduce(tmp_path / "q", quick=True)["stages"]) == ["hook"]
     assert list(reproduce.reproduce(tmp_path / "f", quick=False)["stages"]) == ["hook"]
-    named = reproduce.reproduce(tmp_path / "n", quick=True, stages=["flick-floquet"])
-    assert list(named["stages"]) == ["flick-floquet"]
+    named = reproduce.reproduce(tmp_path / "n", quick=True, stages=["flick", "flick-floquet"])
+    assert list(named["stages"]) == ["flick", "flick-floquet"]
 
 
 FIGURES = (
@@ -172,8 +173,6 @@ FIGURES = (
     "fig5.png",
     "fig6.png",
     "fig7.png",
-    "fig_flick_deflection.png",
-    "fig_flick_trajectory.png",
 )
 
 
@@ -194,10 +193,9 @@ def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monke
     assert runs[0] == runs[1]
     for name in FIGURES:
         assert (out / name).stat().st_size > 10_000, name
-    assert (out / "movie_flick.gif").stat().st_size > 10_000
     summary = json.loads(runs[0])
     assert summary["quick"] is True
-    quick_stages = [n for n, _ in reproduce.STAGES if n not in reproduce.OPT_IN_QUICK]
+    quick_stages = [n for n, _ in reproduce.STAGES if n not in reproduce.OPT_IN]
     assert list(summary["stages"]) == quick_stages
     assert summary["stages"]["stability"]["resolution"] == {
         "body_kwargs": {"n": 200},
@@ -211,6 +209,20 @@ def test_reproduce_quick_end_to_end_is_deterministic_and_resumes(tmp_path, monke
     captured = capsys.readouterr()
     assert (captured.out + captured.err).count("re-used") == len(quick_stages)
     assert (out / "summary.json").read_text() == runs[1]
+
+
+@pytest.mark.validation
+def test_flick_stage_quick(tmp_path):
+    """The opt-in flick stage in quick mode (a 0.3 ms stiff-hook window): its figures, movie
+    and a JSON-serialisable summary of a run that neither flicked nor left the model."""
+    summary = flick_stage.run(tmp_path, quick=True)
+    for name in summary["figures"]:
+        assert (tmp_path / name).stat().st_size > 10_000, name
+    assert (tmp_path / "movie_flick.gif").stat().st_size > 10_000
+    json.dumps(summary)
+    run = summary["runs"]["k_h_1"]
+    assert run["simulated_ms"] == pytest.approx(0.3)
+    assert not run["flick"] and run["stopped_invalid_ms"] is None
 
 
 @pytest.mark.validation

@@ -36,11 +36,11 @@ STAGES: tuple[tuple[str, str], ...] = (
     ("flick", "jaxflick.reproduce.flick"),
     ("flick-floquet", "jaxflick.reproduce.flick_floquet"),
 )
-# Stages that a full run does only when named (`stages=[...]`, `--stages`): the coupled
-# swimmer's flick runs take about an hour on 2 cores, its Floquet onset about half an hour.
-OPT_IN_FULL = ("flick", "flick-floquet")
-# Stages that a quick run too does only when named (the Floquet onset: about 15 minutes).
-OPT_IN_QUICK = ("flick-floquet",)
+# Stages that a run does only when named (`stages=[...]`, `--stages`), in both modes: the
+# coupled swimmer's flick runs take about an hour on 2 cores (quick mode: a 0.3 ms check
+# that the coupled model runs, two minutes of compilation), its Floquet onset about half an
+# hour (quick mode: 15-20 minutes).
+OPT_IN = ("flick", "flick-floquet")
 # Order in which worker processes take stages (`jobs` > 1): the longest first.
 LONGEST_FIRST = (
     "flick",
@@ -138,8 +138,7 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None, job
     - `quick`: the same models at coarse resolutions (minutes; the resolutions are in the
       summary).
     - `force`: ignore finished stages.
-    - `stages`: names to run, in pipeline order (default: all but `OPT_IN_QUICK` in quick
-      mode; all but `OPT_IN_FULL` in full mode).
+    - `stages`: names to run, in pipeline order (default: all but `OPT_IN`).
     - `jobs`: stages run at once, each in its own worker process (1: one after the other in
       this process).
 
@@ -165,8 +164,7 @@ def reproduce(out, *, quick: bool = False, force: bool = False, stages=None, job
             raise ValueError(f"stages = {unknown} unknown; valid stages are {names}")
     _check_writable(out)
     if stages is None:
-        opt_in = OPT_IN_QUICK if quick else OPT_IN_FULL
-        stages = [n for n in names if n not in opt_in]
+        stages = [n for n in names if n not in OPT_IN]
     chosen = [(n, m) for n, m in STAGES if n in stages]
     summary = {"jaxflick_version": __version__, "code_hash": version, "quick": quick, "stages": {}}
     summary_path = out / "summary.json"

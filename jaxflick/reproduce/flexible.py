@@ -14,7 +14,8 @@ where the (consistent-sense) rigid precession grows without bound, when its ampl
 first reaches `THETA_REF_DEG` = 55 deg (the linearized hook of the rigid model holds only
 below ~55 deg, docs/references.md, so base motions beyond it are artefacts of the linearization),
 whichever comes first. Fig 4: |r - r0| at s = L at the window end. The k_H* line is the
-stage swimmer's `stability.critical_kh`.
+stage swimmer's `stability.critical_kh` (`reproduce.stability.stage_critical`, shared with
+the stability stage through the disk cache).
 """
 
 from __future__ import annotations
@@ -47,12 +48,11 @@ def compute(quick: bool) -> dict:
     rod = R.helix_rod(flag, n_seg)
     eps = 3 * float(flag.filament_radius)
     cp = R.CentrelineCoupling(viscosity=fluid.viscosity, eps=eps)
-    from .. import stability
-    from .stability import build_swimmer
+    from .stability import build_swimmer, stage_critical
 
     sw, sw_src = build_swimmer(quick)
     source = f"rigid swimmer (jaxflick.swim.simulate, LinearHook); resistance: {sw_src}"
-    k_star = float(stability.critical_kh(sw).k_h)
+    k_star = float(stage_critical(quick).k_h)
     windows = {
         k: swim.precessing_window(
             sw, k, n_transient, theta_ref_deg=THETA_REF_DEG, fit_revs=FIT_REVS

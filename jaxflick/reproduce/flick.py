@@ -13,7 +13,8 @@ rod leaves the model's validity). Full mode:
 - winding: k_H = 0.25 stiffening toward the wound hook's k_H = 1.1 (EI_w at 2000 pN nm).
 Writes the flick deflection figure, the onset figure, the trajectory, the reorientation
 figure and a movie of the k_H = 0.25 flick. Quick mode: a 0.3 ms stiff-hook (k_H = 1)
-window at the quick resolution (a check that the coupled model runs; no flick).
+window at the quick resolution (a check that the coupled model runs; no flick). The stage
+is opt-in in both modes (`reproduce.OPT_IN`: `--stages flick`).
 """
 
 from __future__ import annotations

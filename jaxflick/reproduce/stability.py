@@ -17,6 +17,7 @@ import pathlib
 
 import equinox as eqx
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from .._io import save_figure
@@ -94,12 +95,45 @@ def build_swimmer(quick: bool, hook_model=None):
     )
 
 
+def stage_critical(quick: bool):
+    """`stability.critical_kh` of the stage swimmer (`build_swimmer(quick)`), cached on disk.
+
+    The stability and flexible stages both need it; the entry is keyed by the mode and the
+    package code (`_cache.code_hash`), which determine the swimmer, so whichever stage comes
+    second reads it instead of compiling and running the search again.
+    **Returns:** `stability.CriticalResult`.
+    """
+    from .. import stability as st
+    from .._cache import cached_arrays
+
+    def compute():
+        crit = st.critical_kh(build_swimmer(quick)[0])
+        return {f: getattr(crit, f) for f in _CRITICAL_FIELDS}
+
+    arrays = cached_arrays(
+        "stage_critical_kh", {"stage": "stability", "quick": bool(quick)}, compute
+    )
+    return st.CriticalResult(**{f: jnp.asarray(arrays[f]) for f in _CRITICAL_FIELDS})
+
+
+_CRITICAL_FIELDS = (
+    "k_h",
+    "newton_steps",
+    "bracket",
+    "multipliers",
+    "multipliers_below",
+    "multipliers_above",
+    "complex_pair",
+    "result",
+)
+
+
 def compute(quick: bool) -> dict:
     """Everything Fig 3 and the summary need, as a dict (see `plots.fig3`)."""
     from .. import stability as st
 
     sw, source = build_swimmer(quick)
-    crit = st.critical_kh(sw)
+    crit = stage_critical(quick)
     k_star = float(crit.k_h)
     flo = {k: st.floquet(sw, k) for k in (1.0, 0.36)}
     spr = 16
