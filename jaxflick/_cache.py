@@ -69,8 +69,9 @@ def compilation_cache_dir() -> Path | None:
 def enable_compilation_cache() -> Path | None:
     """Point JAX's persistent compilation cache at `compilation_cache_dir()`.
 
-    Every compilation taking over 0.1 s is stored; JAX keys entries by the program, the
-    compiler flags and its own version, so a stale executable is never loaded. Does nothing
+    Every compilation is stored, also the many small programs of eager (op-by-op) code,
+    which together take seconds to compile and milliseconds to load; JAX keys entries by the
+    program, the compiler flags and its own version, so a stale executable is never loaded. Does nothing
     when disabled, or when a folder was already configured for JAX by the user.
 
     **Returns:** the folder in use, or None.
@@ -84,7 +85,7 @@ def enable_compilation_cache() -> Path | None:
     if folder is None:
         return None
     jax.config.update("jax_compilation_cache_dir", str(folder))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.1)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
     return folder
 

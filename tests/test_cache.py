@@ -119,7 +119,8 @@ def test_a_failed_write_keeps_the_result(tmp_path):
 @pytest.mark.validation
 def test_second_process_reuses_compiled_code(tmp_path):
     """JAX's persistent compilation cache under the package cache folder: a second process
-    loads the compiled function instead of compiling it."""
+    loads the compiled function instead of compiling it, and the small program of an eager
+    operation too (each compiles in milliseconds, but eager code runs hundreds of them)."""
     script = textwrap.dedent(
         """
         import jax, jax.numpy as jnp
@@ -130,6 +131,7 @@ def test_second_process_reuses_compiled_code(tmp_path):
         import jaxflick
         f = jax.jit(lambda x: jnp.linalg.solve(x @ x.T + jnp.eye(30), jnp.sin(x)).sum())
         f(jnp.ones((30, 30))).block_until_ready()
+        (jnp.arange(5.0) * 2.5).block_until_ready()
         print(len(hits))
         """
     )
@@ -145,7 +147,7 @@ def test_second_process_reuses_compiled_code(tmp_path):
 
     assert hits() == 0
     assert (tmp_path / "cache" / "xla").is_dir()
-    assert hits() >= 1
+    assert hits() >= 2
 
 
 def test_cache_command(tmp_path, monkeypatch, capsys):
