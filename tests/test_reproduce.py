@@ -285,3 +285,42 @@ def test_report_flags_ranges_and_separates_synthetic_rows(tmp_path):
     assert "| s | ineq | 0.3 | < 1 | satisfied |" in main
     assert "fit" not in main.split("| --- |")[-1] and "| s | fit | < 3e-26 | truth 3e-26 |" in demo
     assert "+2.0 points" in demo
+
+
+def test_stage_critical_is_computed_once_and_read_back_whole(tmp_path, monkeypatch):
+    """The stage swimmer's k_H* (shared by the stability and flexible stages) is computed
+    once per mode and code; the second call reads every field back from the disk cache."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    from jaxflick import stability
+    from jaxflick.reproduce import stability as stability_stage
+
+    monkeypatch.setenv("JAXFLICK_CACHE", str(tmp_path))
+    calls = []
+    pair = jnp.array([0.9 + 0.1j, 0.9 - 0.1j])
+    made = stability.CriticalResult(
+        jnp.asarray(0.55),
+        jnp.asarray(3),
+        jnp.array([0.5, 0.6]),
+        pair,
+        0.9 * pair,
+        1.1 * pair,
+        jnp.asarray(True),
+        0,
+    )
+
+    def fake_critical(sw):
+        calls.append(sw)
+        return made
+
+    monkeypatch.setattr(stability_stage, "build_swimmer", lambda quick: (f"swimmer {quick}", ""))
+    monkeypatch.setattr(stability, "critical_kh", fake_critical)
+    first = stability_stage.stage_critical(True)
+    second = stability_stage.stage_critical(True)
+    assert calls == ["swimmer True"]
+    for a, b in ((first, made), (second, made)):
+        for f in stability_stage._CRITICAL_FIELDS:
+            assert np.array_equal(np.asarray(getattr(a, f)), np.asarray(getattr(b, f))), f
+    stability_stage.stage_critical(False)  # the other mode is its own entry
+    assert calls == ["swimmer True", "swimmer False"]
