@@ -43,6 +43,10 @@ def main():
         path = HERE / f"results_{area}.md"
         if not path.exists():  # a --quick run only
             path = HERE / f"results_{area}_quick.md"
+        if not path.exists() and any(
+            (HERE / f"results_{o}.md").exists() for o in ORDER if o.startswith(area + "_")
+        ):
+            continue  # run by parts (e.g. compilation.py --commands flick): listed below
         if path.exists():
             text = path.read_text().strip()
             # demote the file's own title one level

@@ -71,8 +71,8 @@ def enable_compilation_cache() -> Path | None:
 
     Every compilation is stored, also the many small programs of eager (op-by-op) code,
     which together take seconds to compile and milliseconds to load; JAX keys entries by the
-    program, the compiler flags and its own version, so a stale executable is never loaded. Does nothing
-    when disabled, or when a folder was already configured for JAX by the user.
+    program, the compiler flags and its own version, so a stale executable is never loaded.
+    Does nothing when disabled, or when a folder was already configured for JAX by the user.
 
     **Returns:** the folder in use, or None.
     """

@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -331,7 +332,7 @@ sw.sweep("end_angles", pts, options={"n_steps": 64}, out_dir=sys.argv[1], chunk_
 """
 
 
-@pytest.mark.slow
+@pytest.mark.validation
 def test_two_processes_match_one_device(tmp_path):
     """Multi-host path on one machine: 2 processes x 2 host devices (jax.distributed,
     gloo) give the 1-device results; only process 0 writes the files."""
@@ -378,3 +379,53 @@ def test_hook_loads_stokes_matches_direct():
         ref = stokes.loads_at_speed(body, Flagellum(), Fluid(), pts.columns["speed"][i], **res_kw)
         np.testing.assert_allclose(res.values["F_x"][i], ref.F_x, rtol=1e-12)
         np.testing.assert_allclose(res.values["M_x"][i], ref.M_x, rtol=1e-12)
+
+
+def test_coupled_kh_star_sweep_calls_the_onset_search_per_geometry(tmp_path, monkeypatch):
+    """The coupled onset quantity: one `flick.critical_kh` per distinct geometry, on the
+    model of that geometry at the chosen resolution, its options passed through, a bracket
+    failure and a non-convergence reported in their rows (the search itself, long, is
+    `flick.critical_kh`'s own tests; here it is replaced by a stand-in with known values)."""
+    from jaxflick import flick
+
+    built, searched = [], []
+
+    def fake_swimmer(*, body, flagellum, n_hook, n_flagellum, n_body):
+        built.append((float(body.length), float(flagellum.pitch), n_hook, n_flagellum, n_body))
+        return float(body.length)
+
+    def fake_critical_kh(model, **kw):
+        searched.append((model, kw))
+        if model > 3.5e-6:
+            raise flick.OnsetNotBracketedError("no bracket")
+        if model < 2.5e-6:
+            raise RuntimeError("no convergence")
+        return types.SimpleNamespace(k_h=model * 1e5, frequency=model * 1e7)
+
+    monkeypatch.setattr(flick, "flick_swimmer", fake_swimmer)
+    monkeypatch.setattr(flick, "critical_kh", fake_critical_kh)
+    lengths = [2.4e-6, 3.0e-6, 3.0e-6, 3.2e-6, 4.0e-6]  # one repeated geometry
+    res = sw.sweep(
+        "coupled_kh_star",
+        {"body_length": lengths},
+        options={"k_range": [0.3, 0.5], "n_steps": 12},
+        out_dir=tmp_path,
+        chunk_size=5,
+        progress=False,
+    )
+    n_hook, n_flag, n_body = flick.RESOLUTIONS["small"]
+    assert sorted({b[0] for b in built}) == [2.4e-6, 3.0e-6, 3.2e-6, 4.0e-6]
+    assert len(built) == 4 and all(b[2:] == (n_hook, n_flag, n_body) for b in built)
+    assert all(b[1] == Flagellum().pitch for b in built)  # Table I where not given
+    assert all(kw == {"k_range": (0.3, 0.5), "n_steps": 12} for _, kw in searched)
+    np.testing.assert_allclose(
+        res.values["coupled_k_h_star"], [np.nan, 0.3, 0.3, 0.32, np.nan], rtol=1e-12
+    )
+    np.testing.assert_allclose(res.values["onset_frequency"], [np.nan, 30, 30, 32, np.nan])
+    assert res.result.tolist() == [2, 0, 0, 0, 1]
+    assert "bracket" in res.reason[4] and "converge" in res.reason[0]
+    rows = _read_csv(tmp_path / "results.csv")
+    assert float(rows[3]["coupled_k_h_star"]) == res.values["coupled_k_h_star"][3]
+    assert rows[3]["onset_frequency_Hz"] and rows[4]["status"] == "failed"
+    with pytest.raises(ValueError, match="resolution"):
+        sw.sweep("coupled_kh_star", {"body_length": [3e-6]}, options={"resolution": "x"})

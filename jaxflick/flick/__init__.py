@@ -46,6 +46,7 @@ from ._model import full_mobility as full_mobility
 from ._model import hydro_matrices as hydro_matrices
 from ._model import swimmer_rod as swimmer_rod
 from ._onset import CriticalResult as CriticalResult
+from ._onset import OnsetNotBracketedError as OnsetNotBracketedError
 from ._onset import critical_kh as critical_kh
 from ._onset import with_k_h as with_k_h
 from ._return_map import DEFAULT_PIECES as DEFAULT_PIECES
@@ -104,6 +105,7 @@ __all__ = [
     "unpack",
     # Floquet analysis of the forward run (_return_map, _floquet, _onset)
     "CriticalResult",
+    "OnsetNotBracketedError",
     "FloquetResult",
     "PeriodicOrbit",
     "Revolution",

@@ -20,7 +20,7 @@ from ._model import FlickSwimmer
 from ._return_map import _TWO_PI, DEFAULT_PIECES, DEFAULT_STEPS, _check_int, _check_model
 from ._stiffness import ConstantStiffness
 
-__all__ = ["CriticalResult", "critical_kh", "with_k_h"]
+__all__ = ["CriticalResult", "OnsetNotBracketedError", "critical_kh", "with_k_h"]
 
 
 def with_k_h(model: FlickSwimmer, k_h: float) -> FlickSwimmer:
@@ -65,6 +65,10 @@ class CriticalResult(eqx.Module):
     analysis: FloquetResult
 
 
+class OnsetNotBracketedError(ValueError):
+    """`critical_kh`'s `k_range` does not bracket k_H** (no change of stability over it)."""
+
+
 def critical_kh(
     model: FlickSwimmer,
     *,
@@ -100,7 +104,8 @@ def critical_kh(
     `progress` (print each analysis' k_H and max|multiplier| to stderr as it finishes);
     `orbit_kwargs` for `periodic_orbit`.
     **Returns:** `CriticalResult`.
-    **Raises:** `ValueError` for bad arguments or no sign change of g over `k_range`;
+    **Raises:** `ValueError` for bad arguments, `OnsetNotBracketedError` (a `ValueError`)
+    for no sign change of g over `k_range`;
     `RuntimeError` if the iteration does not converge.
     """
     _check_model(model)
@@ -135,7 +140,7 @@ def critical_kh(
     g_hi = analyse(hi)
     g_lo = analyse(lo)
     if not (g_lo > 0.0 > g_hi):
-        raise ValueError(
+        raise OnsetNotBracketedError(
             f"k_range = ({lo}, {hi}) does not bracket k_H**: max|multiplier| - 1 is {g_lo:+.3e} "
             f"at {lo} and {g_hi:+.3e} at {hi}; need > 0 at the soft end, < 0 at the stiff end"
         )

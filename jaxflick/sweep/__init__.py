@@ -9,27 +9,32 @@ the hook's EI and length, motor torque, swimming speed, ...). Quantities (`QUANT
   (`stability.critical_kh_batch`, paper §III.A) for each body and flagellum geometry;
 - `"hook_loads"`: axial hook force F_x and torque M_x of a forward run at a swimming speed
   (`stokes.loads_at_speed` or the 1D model `rft.loads_at_speed`, paper §I.A);
-- `"end_angles"`: polar angles of the hook end tangent (`hook.end_angles`, Eq 3, Fig 2).
+- `"end_angles"`: polar angles of the hook end tangent (`hook.end_angles`, Eq 3, Fig 2);
+- `"coupled_kh_star"`: onset k_H** of the coupled body + hook + flagellum swimmer
+  (`flick.critical_kh`, beyond the paper) and the turning rate of its growing mode, one
+  onset search per distinct geometry in `prepare` (long: use `chunk_size=1`).
 
-A new quantity (e.g. the onset of the coupled model of `jaxflick.flick`) is added with
+A new quantity is added with
 `register(Quantity(...))`: a host-side `prepare` (per-point inputs, e.g. resistance matrices,
 computed only for the points of this process) and a traceable `compute` over a batch of
 points returning its outputs and a result code per point.
 
 **How it runs.** The points are cut into chunks of `chunk_size` (bounding memory). Each chunk
-is padded to a fixed size, a multiple of the device count, and laid out along a 1-D
-`jax.sharding.Mesh` of `jax.devices()` (all hosts' devices after `initialize_distributed`)
-with `NamedSharding(mesh, P("points"))`; the vmapped `compute` is `jax.jit`-compiled with
-that sharding for inputs and outputs, so XLA's SPMD partitioner gives each device its slice
-of the point axis (the vmapped loops' stopping tests are reduced across devices: every
-device iterates until the slowest point of the chunk is done, finished points frozen), and
-the results are gathered (`multihost_utils.process_allgather` across hosts). `jax.shard_map`
-is not used: equinox's closure conversion inside the optimistix/lineax solves of `kh_star`
-rejects the manual-axis types shard_map gives its arguments. `prepare` runs on the host,
-per process and only for the rows of its own devices: closed-form and resistive-force
-matrices in one vmapped call, regularized-Stokeslet solves in a host loop over distinct
-geometries (each cached on disk by `jaxflick.stokes`). Per-point results do not depend on
-how points are split over devices (tested to 1e-12 for 1, 2 and 4 devices).
+is padded to a fixed size, a multiple of the device count (all hosts' devices after
+`initialize_distributed`), and cut into one contiguous block per process. A process lays its
+block out along a 1-D `jax.sharding.Mesh` of its own devices with `NamedSharding(mesh,
+P("points"))`; the vmapped `compute` is `jax.jit`-compiled with that sharding for inputs and
+outputs, so XLA's SPMD partitioner gives each device its slice of the block (the vmapped
+loops' stopping tests are reduced across the process's devices: each iterates until the
+slowest point of the block is done, finished points frozen). No collective crosses hosts
+while the loops run: the blocks are gathered once per chunk
+(`multihost_utils.process_allgather`). `jax.shard_map` is not used: equinox's closure
+conversion inside the optimistix/lineax solves of `kh_star` rejects the manual-axis types
+shard_map gives its arguments. `prepare` runs on the host, per process and only for the rows
+of its own block: closed-form and resistive-force matrices in one vmapped call,
+regularized-Stokeslet solves in a host loop over distinct geometries (each cached on disk by
+`jaxflick.stokes`). Per-point results do not depend on how points are split over devices or
+processes (tested to 1e-12 for 1, 2 and 4 devices and for 2 processes).
 
 **Resuming.** With `out_dir`, every finished chunk is written at once to
 `out_dir/chunks/` (an `.npz` keyed by the quantity, its options, the chunk's points and a

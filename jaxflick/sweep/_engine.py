@@ -58,8 +58,9 @@ def initialize_distributed(
 
 @functools.lru_cache(maxsize=16)
 def _program(q: Quantity, options_json: str, mesh: Mesh):
-    """One compiled program per quantity, options and mesh: the batch compute, jit-compiled
-    with its inputs and outputs sharded along the point axis of `mesh`."""
+    """One compiled program per quantity, options and (process-local) mesh: the batch
+    compute, jit-compiled with its inputs and outputs sharded along the point axis of
+    `mesh`."""
     options = json.loads(options_json)
 
     def local(inputs):
@@ -69,38 +70,48 @@ def _program(q: Quantity, options_json: str, mesh: Mesh):
     return jax.jit(local, in_shardings=sharding, out_shardings=sharding)
 
 
-def _slice0(index, lo, n):
-    s = index[0] if isinstance(index, tuple) else index
-    start, stop, _ = s.indices(n)
-    return slice(start - lo, stop - lo)
+@functools.lru_cache(maxsize=16)
+def _local_mesh(devices: tuple) -> Mesh:
+    """The 1-D mesh of this process's devices among `devices`."""
+    mine = [d for d in devices if d.process_index == jax.process_index()]
+    return Mesh(np.asarray(mine, dtype=object), ("points",))
 
 
-def _run_chunk(q, options, cols, rows, mesh, chunk_size):
-    """Outputs and result codes of the points `rows` (indices), on every device of `mesh`.
+def _check_devices(devs) -> None:
+    """Every process must own the same number of the sweep's devices (each computes one
+    equal block of every chunk)."""
+    per = np.bincount([d.process_index for d in devs], minlength=jax.process_count())
+    if len(per) != jax.process_count() or per.min() < 1 or per.min() != per.max():
+        raise ValueError(
+            f"devices = {len(devs)} devices is invalid: every one of the "
+            f"{jax.process_count()} processes must own the same number (>= 1) of them; "
+            f"devices per process: {per.tolist()}"
+        )
+
+
+def _run_chunk(q, options, cols, rows, devices, chunk_size):
+    """Outputs and result codes of the points `rows` (indices), on every device of
+    `devices`.
 
     Every chunk is padded (with copies of its last point) to the same size, a multiple of
-    the device count, so that one compilation serves all chunks."""
-    n_dev = mesh.devices.size
+    the device count, so that one compilation serves all chunks. Each process computes one
+    contiguous block of it on its own devices (a process-local mesh, so that no collective
+    crosses hosts while the vmapped loops run), and the blocks are gathered at the end."""
+    n_proc, me = jax.process_count(), jax.process_index()
     m = len(rows)
-    n_pad = -(-chunk_size // n_dev) * n_dev
+    n_pad = -(-chunk_size // len(devices)) * len(devices)
     idx = np.concatenate([rows, np.full(n_pad - m, rows[-1])])  # pad with the last point
-    sharding = NamedSharding(mesh, P("points"))
-    local = sharding.addressable_devices_indices_map((n_pad,))
-    spans = sorted(_slice0(ix, 0, n_pad) for ix in local.values())
-    lo, hi = spans[0].start, spans[-1].stop
-    if sum(s.stop - s.start for s in spans) != hi - lo:
-        raise RuntimeError("this process's devices do not hold a contiguous block of points")
-    inputs = q.prepare({k: v[idx[lo:hi]] for k, v in cols.items()}, options)
-    garr = {
-        k: jax.make_array_from_callback(
-            (n_pad,) + np.shape(a)[1:],
-            sharding,
-            lambda ix, a=np.asarray(a): a[_slice0(ix, lo, n_pad)],
-        )
-        for k, a in inputs.items()
-    }
-    out, code = _program(q, json.dumps(options, sort_keys=True), mesh)(garr)
-    if jax.process_count() > 1:
+    block = n_pad // n_proc
+    mine = idx[me * block : (me + 1) * block]
+    mesh = _local_mesh(tuple(devices))
+    inputs = q.prepare({k: v[mine] for k, v in cols.items()}, options)
+    inputs = jax.device_put(
+        {k: np.asarray(a) for k, a in inputs.items()}, NamedSharding(mesh, P("points"))
+    )
+    out, code = _program(q, json.dumps(options, sort_keys=True), mesh)(inputs)
+    out = {k: np.asarray(v, float) for k, v in out.items()}
+    code = np.asarray(code, int)
+    if n_proc > 1:
         from jax.experimental import multihost_utils
 
         out, code = multihost_utils.process_allgather((out, code), tiled=True)
@@ -251,7 +262,7 @@ def sweep(
         raise ValueError(f"csv_units = {csv_units!r} is invalid: it must be 'si' or 'lab'")
     cols, given = _complete(q, points)
     devs = list(jax.devices() if devices is None else devices)
-    mesh = Mesh(np.asarray(devs, dtype=object), ("points",))
+    _check_devices(devs)
     n = points.n
     chunks = [np.arange(s, min(s + chunk_size, n)) for s in range(0, n, chunk_size)]
     src = code_hash()
@@ -294,7 +305,7 @@ def sweep(
         for i, rows in enumerate(chunks):
             if done[i] is not None:
                 continue
-            arrays = _run_chunk(q, opts, cols, rows, mesh, chunk_size)
+            arrays = _run_chunk(q, opts, cols, rows, devs, chunk_size)
             if paths[i] is not None and lead:
                 write_entry(paths[i], keys[i], arrays)
             done[i] = arrays

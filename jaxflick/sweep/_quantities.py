@@ -139,12 +139,32 @@ def _resolution(options, *names):
     return {n: options[n] for n in names if options.get(n) is not None}
 
 
+@jax.jit
+def _spheroid_matrices(fluid, length, width):
+    """(r, 6, 6) closed-form body resistances (one compiled program for every sweep)."""
+    from .. import stokes
+
+    return jax.vmap(lambda a, b: stokes.spheroid_resistance(_body(a, b), fluid, gap=0.0))(
+        length, width
+    )
+
+
+@functools.partial(jax.jit, static_argnames="n")
+def _rft_matrices(fluid, pitch, helix_radius, length, filament_radius, *, n):
+    """(r, 6, 6) resistive-force flagellum resistances, as
+    `swim.Swimmer.from_params(flagellum_method="rft")`."""
+    from .. import rft
+
+    return jax.vmap(
+        lambda *a: rft.centreline_resistance(_flagellum(*a), fluid, n=n, spin_drag=True)
+    )(pitch, helix_radius, length, filament_radius)
+
+
 def _body_matrices(rows, options, fluid):
     from .. import stokes
 
     if options["body_model"] == "spheroid":
-        f = jax.vmap(lambda *a: stokes.spheroid_resistance(_body(*a), fluid, gap=0.0))
-        return np.asarray(jax.jit(f)(*[jnp.asarray(rows[c]) for c in _BODY_COLUMNS]))
+        return np.asarray(_spheroid_matrices(fluid, *[jnp.asarray(rows[c]) for c in _BODY_COLUMNS]))
     uniq, inv = _unique_rows(rows, _BODY_COLUMNS)
     kw = _resolution(options, "n_body", "eps_ratio")
     if "n_body" in kw:
@@ -154,14 +174,11 @@ def _body_matrices(rows, options, fluid):
 
 
 def _flagellum_matrices(rows, options, fluid):
-    from .. import rft, stokes
+    from .. import stokes
 
-    if options["flagellum_model"] == "rft":  # as swim.Swimmer.from_params(flagellum_method="rft")
-        n = int(options["n_rft"])
-        f = jax.vmap(
-            lambda *a: rft.centreline_resistance(_flagellum(*a), fluid, n=n, spin_drag=True)
-        )
-        return np.asarray(jax.jit(f)(*[jnp.asarray(rows[c]) for c in _FLAGELLUM_COLUMNS]))
+    if options["flagellum_model"] == "rft":
+        cols = [jnp.asarray(rows[c]) for c in _FLAGELLUM_COLUMNS]
+        return np.asarray(_rft_matrices(fluid, *cols, n=int(options["n_rft"])))
     uniq, inv = _unique_rows(rows, _FLAGELLUM_COLUMNS)
     kw = _resolution(options, "n_rings", "n_per_ring", "eps_ratio")
     mats = [np.asarray(stokes.flagellum_resistance(_flagellum(*u), fluid, **kw)) for u in uniq]
@@ -446,3 +463,84 @@ def _complete(q: Quantity, points: Points) -> tuple[dict[str, np.ndarray], set]:
             )
         cols["k_h"] = k
     return {p: cols[p] for p in q.parameters if p in cols}, given
+
+
+# ---- onset k_H** of the coupled body + hook + flagellum swimmer (flick.critical_kh)
+_COUPLED_REASONS = (
+    "ok",
+    "k_range does not bracket the onset (no change of stability over it: widen k_range)",
+    "the periodic orbit or the onset search did not converge",
+)
+
+
+def _prep_coupled_kh_star(rows, options):
+    """`flick.critical_kh` once per distinct geometry of this process's rows, on the host
+    (each is several Floquet analyses of the coupled swimmer, long: see the quantity)."""
+    from .. import flick
+
+    res = options["resolution"]
+    if res not in flick.RESOLUTIONS:
+        raise ValueError(
+            f"options['resolution'] = {res!r} is invalid: one of {sorted(flick.RESOLUTIONS)}"
+        )
+    n_hook, n_flag, n_body = flick.RESOLUTIONS[res]
+    kw = {k: options[k] for k in ("k_tol", "n_steps", "pieces") if options[k] is not None}
+    if options["k_range"] is not None:
+        kw["k_range"] = tuple(options["k_range"])
+    uniq, inv = _unique_rows(rows, _GEOMETRY)
+    k, freq, code = [], [], []
+    for u in uniq:
+        g = dict(zip(_GEOMETRY, (float(x) for x in u)))
+        model = flick.flick_swimmer(
+            body=_body(g["body_length"], g["body_width"]),
+            flagellum=_flagellum(*[g[c] for c in _FLAGELLUM_COLUMNS]),
+            n_hook=n_hook,
+            n_flagellum=n_flag,
+            n_body=n_body,
+        )
+        try:
+            r = flick.critical_kh(model, **kw)
+        except flick.OnsetNotBracketedError:
+            k.append(np.nan), freq.append(np.nan), code.append(1)
+            continue
+        except RuntimeError:
+            k.append(np.nan), freq.append(np.nan), code.append(2)
+            continue
+        k.append(float(r.k_h)), freq.append(float(r.frequency)), code.append(0)
+    inv = inv.ravel()
+    return {
+        "coupled_k_h_star": np.asarray(k)[inv],
+        "onset_frequency": np.asarray(freq)[inv],
+        "code": np.asarray(code, dtype=np.int32)[inv],
+    }
+
+
+def _compute_coupled_kh_star(inp, options):
+    del options
+    out = {"coupled_k_h_star": inp["coupled_k_h_star"], "onset_frequency": inp["onset_frequency"]}
+    return out, inp["code"]
+
+
+register(
+    Quantity(
+        name="coupled_kh_star",
+        description="onset k_H** of the flick in the coupled body + hook + flagellum swimmer "
+        "(flick.critical_kh: Floquet multipliers of the forward run's periodic orbit, beyond "
+        "the paper; Table I motor), with onset_frequency (Hz) the rate at which the growing "
+        "mode turns relative to the orbit. Long: about an hour per geometry at the 'small' "
+        "resolution on 2 cores; use chunk_size 1 so that every finished point is kept",
+        parameters=_GEOMETRY,
+        outputs=("coupled_k_h_star", "onset_frequency"),
+        options={
+            "resolution": "small",
+            "k_range": None,
+            "k_tol": None,
+            "n_steps": None,
+            "pieces": None,
+        },
+        prepare=_prep_coupled_kh_star,
+        compute=_compute_coupled_kh_star,
+        reasons=_COUPLED_REASONS,
+        main="coupled_k_h_star",
+    )
+)
