@@ -19,6 +19,7 @@ ORDER = (
     "sweep",
     "fit_recovery",
     "peers",
+    "peers_resolution",
     "compilation",
     "compilation_flick",
     "compilation_stability",

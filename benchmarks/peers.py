@@ -26,6 +26,8 @@ time-averaged axial force and torque the filament exerts on the fluid (the motor
 load), compared. jaxflick: loads from `rod.velocities` at 16 saves per revolution, trapezoid
 mean. PyElastica: the drag summed every step (its forcing is called once per PositionVerlet
 step), mean over the run; its base is the first node (position) and first element (frame).
+At one N the two codes discretize differently (the drag's tangent: node frame vs chord), so
+Problem 2 at equal accuracy, against the continuum limit, is benchmarks/peers_resolution.py.
 
 PyElastica at low Reynolds number: it integrates Newton's equations (position Verlet), so
 inertia has to be made negligible. Its density rho is the knob: the physical density gives an

@@ -11,6 +11,8 @@ done
 if python -c "import elastica" 2>/dev/null; then
   echo "== benchmarks/peers.py $*"
   python benchmarks/peers.py "$@"
+  echo "== benchmarks/peers_resolution.py $*"
+  python benchmarks/peers_resolution.py "$@"
 fi
 # the helix study runs by stages (long): python benchmarks/helix.py study|pitch|swimmer|body|report
 python benchmarks/collect.py

@@ -62,6 +62,8 @@ def test_invalid_points_rejected_before_computing(tmp_path):
         sw.sweep("onset", geo, progress=False)
     with pytest.raises(ValueError, match="chunk_size"):
         sw.sweep("end_angles", {"m": [0.1]}, chunk_size=0, progress=False)
+    with pytest.raises(ValueError, match=r"devices = 0 devices is invalid.*per process: \[0\]"):
+        sw.sweep("end_angles", {"m": [0.1]}, devices=[], progress=False)
     # EI given: k_h = EI/(|M_M| L_H) is checked too (here 5000 > 100)
     with pytest.raises(ValueError, match="point 0 .*k_h = EI"):
         sw.sweep("end_angles", {"hook_ei": [1e-15], "m": [0.1]}, progress=False)
