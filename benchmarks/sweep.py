@@ -13,8 +13,9 @@ Memory per chunk: XLA's memory analysis of the compiled chunk program (arguments
 temporaries of the partitioned program, i.e. per device) and the process's peak RSS. CPU
 use: the process's CPU time over wall time in the warm calls (1.0: one core busy). In the
 2-process configuration both processes run the sweep at once, each on its own half of every
-chunk, gathered with gloo; process 0's numbers are reported.
-Results of the two runs are compared point by point. --quick: 8 geometries, one warm repeat.
+chunk, gathered with gloo; process 0's numbers are reported. The bound of a perfect 2-way
+split: the two halves of the grid, each alone on one device. Results are compared point by
+point with the 1-device run. --quick: 8 geometries, one warm repeat.
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ OPTIONS = {"body_model": "spheroid", "flagellum_model": "rft", "hook_model": "ta
 def _halves(n_geo: int, repeat: int) -> dict:
     """The two halves of the grid (the blocks a 2-way split computes), each alone on one
     device, one after the other in this process (same shapes: one compilation)."""
-
     from jaxflick import sweep as sw
 
     pts = _points(n_geo)

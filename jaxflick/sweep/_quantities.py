@@ -488,7 +488,7 @@ def _prep_coupled_kh_star(rows, options):
     if options["k_range"] is not None:
         kw["k_range"] = tuple(options["k_range"])
     uniq, inv = _unique_rows(rows, _GEOMETRY)
-    k, freq, code = [], [], []
+    found = []  # (k_H**, onset frequency, result code) per distinct geometry
     for u in uniq:
         g = dict(zip(_GEOMETRY, (float(x) for x in u)))
         model = flick.flick_swimmer(
@@ -500,18 +500,17 @@ def _prep_coupled_kh_star(rows, options):
         )
         try:
             r = flick.critical_kh(model, **kw)
+            found.append((float(r.k_h), float(r.frequency), 0))
         except flick.OnsetNotBracketedError:
-            k.append(np.nan), freq.append(np.nan), code.append(1)
-            continue
+            found.append((np.nan, np.nan, 1))
         except RuntimeError:
-            k.append(np.nan), freq.append(np.nan), code.append(2)
-            continue
-        k.append(float(r.k_h)), freq.append(float(r.frequency)), code.append(0)
+            found.append((np.nan, np.nan, 2))
+    k, freq, code = (np.asarray(c) for c in zip(*found))
     inv = inv.ravel()
     return {
-        "coupled_k_h_star": np.asarray(k)[inv],
-        "onset_frequency": np.asarray(freq)[inv],
-        "code": np.asarray(code, dtype=np.int32)[inv],
+        "coupled_k_h_star": k[inv],
+        "onset_frequency": freq[inv],
+        "code": code.astype(np.int32)[inv],
     }
 
 
