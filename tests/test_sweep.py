@@ -264,6 +264,10 @@ def test_cli_sweep(tmp_path, capsys):
     bad = ["sweep", "kh_star", "--grid", "body_width=-1", "--out", str(tmp_path / "b")]
     assert cli.main(bad) == 2
     assert "point 0" in capsys.readouterr().err
+    assert cli.main(["sweep", "coupled_kh_star", "--list-options"]) == 0  # no --out needed
+    assert 'resolution = "small"' in capsys.readouterr().out
+    assert cli.main(["sweep", "end_angles", "--grid", "m=0.1"]) == 2
+    assert "--out is required" in capsys.readouterr().err
 
 
 def test_rft_flagellum_matrices_are_the_swimmers():

@@ -40,7 +40,9 @@ def register(subparsers):
         help="CSV of points: header of parameter names with unit suffixes (body_length_um, "
         "speed_um_per_s, k_h, ...), one row per point",
     )
-    p.add_argument("--out", type=Path, required=True, help="output folder (resumable)")
+    p.add_argument(
+        "--out", type=Path, default=None, help="output folder (resumable; required to sweep)"
+    )
     p.add_argument(
         "--set",
         action="append",
@@ -106,6 +108,8 @@ def _main(args: argparse.Namespace) -> int:
         for k, v in q.options.items():
             print(f"  {k} = {json.dumps(v)}")
         return 0
+    if args.out is None:
+        raise ValueError("--out is required: the folder for results.csv, settings.json, chunks/")
     if bool(args.grid) == (args.table is not None):
         raise ValueError("give either --grid (one or more) or --table, not both or neither")
     if args.distributed:
