@@ -525,9 +525,10 @@ register(
         name="coupled_kh_star",
         description="onset k_H** of the flick in the coupled body + hook + flagellum swimmer "
         "(flick.critical_kh: Floquet multipliers of the forward run's periodic orbit, beyond "
-        "the paper; Table I motor), with onset_frequency (Hz) the rate at which the growing "
-        "mode turns relative to the orbit. Long: about an hour per geometry at the 'small' "
-        "resolution on 2 cores; use chunk_size 1 so that every finished point is kept",
+        "the paper; the typical motor torque held constant, params.Motor()), with "
+        "onset_frequency (Hz) the rate at which the growing mode turns relative to the "
+        "orbit. Long: about an hour per geometry at the 'small' resolution on 2 cores; use "
+        "chunk_size 1 so that every finished point is kept",
         parameters=_GEOMETRY,
         outputs=("coupled_k_h_star", "onset_frequency"),
         options={
