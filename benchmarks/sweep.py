@@ -189,14 +189,14 @@ def main(argv=None):
     n_geo, repeat = (8, 1) if args.quick else (32, args.repeat)
     load0 = os.getloadavg()
     t0 = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    configs = {  # label: (devices per process, processes, geometries)
-        "1 process x 1 device": (1, 1, n_geo),
-        "1 process x 2 devices": (2, 1, n_geo),
-        "2 processes x 1 device": (1, 2, n_geo),
+    configs = {  # label: (devices per process, processes)
+        "1 process x 1 device": (1, 1),
+        "1 process x 2 devices": (2, 1),
+        "2 processes x 1 device": (1, 2),
     }
     runs = {}
-    for label, (n_dev, n_proc, n_pts) in configs.items():
-        runs[label] = _spawn(n_dev, n_pts, repeat, n_proc)
+    for label, (n_dev, n_proc) in configs.items():
+        runs[label] = _spawn(n_dev, n_geo, repeat, n_proc)
         print(f"{label}: {runs[label]}", flush=True)
     halves = _spawn(1, n_geo, repeat, halves=True)
     print(f"halves: {halves}", flush=True)
@@ -207,9 +207,7 @@ def main(argv=None):
     base = runs["1 process x 1 device"]
     k1 = np.array(base["k_h_star"])
     diffs = {
-        label: float(np.nanmax(np.abs(np.array(r["k_h_star"]) - k1)))
-        for label, r in runs.items()
-        if len(r["k_h_star"]) == len(k1)
+        label: float(np.nanmax(np.abs(np.array(r["k_h_star"]) - k1))) for label, r in runs.items()
     }
     ratio = {label: base["warm_s"] / r["warm_s"] for label, r in runs.items()}
     import jax
