@@ -199,3 +199,47 @@ def test_couplings_a_and_b_over_the_same_motion():
     )
     assert cos > 0.99
     assert np.all(ratio >= 0.9) and np.all(ratio <= diag.max())
+
+
+def test_default_centreline_coupling_matches_slender_body_theory():
+    """`rod.centreline_coupling` (eps = 1.65 a, each node's load spread over its arclength)
+    on a rigid helix of 30 segments (a = 0.063 R, axial length 20.6 R, pitch 9.81 R, the
+    helix of benchmarks/helix.py) against slender-body theory, an independent model: A11,
+    A12, A22 within 3% (measured +0.6%, -1.1%, +1.9%; both are within 2% of the converged
+    surface tube, benchmarks/results_helix.md). One blob per node at eps = 3 a, the
+    coupling the Fig 4 stage used before, has half the thrust coupling A12."""
+    from jaxflick import sbt
+
+    rh, mu = 1e-6, 1e-3
+    pitch, axial, a = 9.81 * rh, 20.6 * rh, 0.063 * rh
+    k = 2 * np.pi / pitch
+    c = 1 / np.sqrt(1 + (k * rh) ** 2)
+    length = axial / c
+
+    def curve(s):
+        x = s * c
+        return jnp.stack([x, rh * jnp.cos(k * x), -rh * jnp.sin(k * x)])
+
+    mid = jnp.array([axial / 2, 0.0, 0.0])
+    ref = np.asarray(sbt.resistance(curve, a, mu, length=length, about=mid, n=32))
+    s = jnp.linspace(0.0, length, 31)
+    x = jax.vmap(curve)(s)
+    rod = R.rod_from_shape(
+        x, jnp.gradient(x, axis=0), EI=1e-24, GJ=1e-24, EA=1e-10, GA=1e-10, radius=a
+    )
+    q = jnp.tile(jnp.array([1.0, 0, 0, 0]), (31, 1))
+
+    def coefficients(cp):
+        r6 = np.asarray(R.rigid_resistance(cp, x, q, mid))
+        return np.array([r6[0, 0], 0.5 * (r6[0, 3] + r6[3, 0]), r6[3, 3]])
+
+    want = np.array([ref[0, 0], 0.5 * (ref[0, 3] + ref[3, 0]), ref[3, 3]])
+    cp = R.centreline_coupling(rod, mu)
+    assert cp.n_sub == R.quadrature_counts(np.full(30, length / 30), 1.65 * a)
+    np.testing.assert_allclose(coefficients(cp), want, rtol=0.03)
+    bare = coefficients(R.CentrelineCoupling(viscosity=mu, eps=3 * a))
+    assert bare[1] / want[1] < 0.6
+    with pytest.raises(ValueError, match="eps_factor"):
+        R.centreline_coupling(rod, mu, eps_factor=0.1)
+    with pytest.raises(ValueError, match="n_sub"):
+        R.centreline_coupling(rod, mu, n_sub="gauss")

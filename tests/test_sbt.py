@@ -120,13 +120,14 @@ def _short_helix(length=2.4e-6):
 @pytest.mark.validation
 def test_helix_close_to_default_stokeslet_tube():
     """SBT against the surface-Stokeslet tube at the package default (7 points per ring,
-    eps = 0.35 x spacing): axial and transverse drag and axial torque within 3% (measured
-    1.0-1.5%), the thrust coupling A12 within 8% (measured 7.4%: the tube's own O(h) error,
-    which extrapolation removes, see the validation test below)."""
+    eps = 0.44 x spacing) for a thick (a = 0.1 R), short helix: axial and transverse drag
+    and axial torque within 4% (measured 2.4%, 3.1%, 2.4%), the thrust coupling A12 within
+    6% (measured 4.3%; with the former 0.35 x spacing 7.4%, the tube's own O(h) error, which
+    extrapolation removes, see the validation test below)."""
     fl, fluid = _short_helix(), Fluid()
     r_sbt = np.asarray(sbt.flagellum_resistance(fl, fluid, n=12))
     r_tube = np.asarray(stokes.flagellum_resistance(fl, fluid, cache=False))
-    for (i, j), tol in {(0, 0): 0.03, (1, 1): 0.03, (3, 3): 0.03, (0, 3): 0.08}.items():
+    for (i, j), tol in {(0, 0): 0.04, (1, 1): 0.04, (3, 3): 0.04, (0, 3): 0.06}.items():
         assert abs(r_sbt[i, j] / r_tube[i, j] - 1) < tol, (i, j, r_sbt[i, j], r_tube[i, j])
 
 

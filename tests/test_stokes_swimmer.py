@@ -62,6 +62,40 @@ def test_overlap_and_bad_input():
         stokes.loads_at_speed(SMALL_BODY, SMALL_FLAG, Fluid(), -1.0)
     with pytest.raises(ValueError, match="coefficients"):
         rft.loads_at_speed(SMALL_BODY, SMALL_FLAG, Fluid(), 1e-5, "resistive")
+    # one eps ratio per surface: a single `eps_ratio` is not silently ignored
+    with pytest.raises(TypeError, match="eps_ratio.*body_eps_ratio"):
+        stokes.loads_at_speed(SMALL_BODY, SMALL_FLAG, Fluid(), 1e-5, eps_ratio=0.35)
+
+
+def test_eps_ratio_per_surface():
+    """`body_eps_ratio` sets the body's blobs and `flagellum_eps_ratio` the tube's: the
+    swimmer equals the solve on points built with each ratio on its own surface; the
+    defaults are 0.35 (body) and 0.44 (flagellum) x the local point spacing."""
+    from jaxflick import mesh
+    from jaxflick.stokes._swimmer import _swimmer_unit
+
+    fluid, n_rings = Fluid(), 96
+    got = stokes.free_swimmer(
+        SMALL_BODY,
+        SMALL_FLAG,
+        fluid,
+        n_rings=n_rings,
+        body_eps_ratio=0.5,
+        flagellum_eps_ratio=0.3,
+        cache=False,
+        **SMALL,
+    )
+    bp, be = stokes.body_points(SMALL_BODY, n=200, eps_ratio=0.5)
+    fp, fe = stokes.flagellum_points(SMALL_FLAG, n_rings=n_rings, eps_ratio=0.3)
+    ref = _swimmer_unit(bp, be, fp, fe, fluid.viscosity, "dense")
+    np.testing.assert_allclose(got.velocity, ref["velocity"], rtol=1e-12)
+    np.testing.assert_allclose(got.hook_torque, ref["hook_torque"], rtol=1e-12)
+    _, _, hb = mesh.ellipsoid(SMALL_BODY.a, SMALL_BODY.b, 200)
+    assert float(stokes.body_points(SMALL_BODY, n=200)[1][0]) == pytest.approx(0.35 * hb)
+    _, _, hf = mesh.helix_tube(SMALL_FLAG, n_rings, stokes.DEFAULT_N_PER_RING)
+    assert float(stokes.flagellum_points(SMALL_FLAG, n_rings=n_rings)[1][0]) == pytest.approx(
+        0.44 * hf
+    )
 
 
 def mean_swimmer_report(speed=70e-6, **kw):

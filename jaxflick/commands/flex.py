@@ -74,7 +74,7 @@ def _main(args: argparse.Namespace) -> int:
     i0 = max(0, min(int(np.searchsorted(t, t[-1] - dur - 2 * t_rev)), len(t) - 8))
     base = R.BaseMotion(t[i0:] - t[i0], xb[i0:], qb[i0:])
     rod = R.helix_rod(flag, args.segments)
-    cp = R.CentrelineCoupling(viscosity=fluid.viscosity, eps=3 * float(flag.filament_radius))
+    cp = R.centreline_coupling(rod, fluid.viscosity)
     ts = jnp.linspace(0.0, dur, args.frames)
     sol = R.simulate(rod, cp, base, ts)
     disp = np.asarray(R.endpoint_displacement(rod, base, sol))

@@ -35,8 +35,8 @@ import numpy as np
 from .. import mesh
 from .._validate import check_range
 from ..params import CellBody, Flagellum, Fluid, Hook, Motor
-from ..rod import CentrelineCoupling, Rod, quadrature_counts, rod_from_shape
-from ..stokes import assemble, rigid_modes, rigid_node_modes
+from ..rod import EPS_FACTOR, CentrelineCoupling, Rod, centreline_coupling, rod_from_shape
+from ..stokes import BODY_EPS_RATIO, assemble, rigid_modes, rigid_node_modes
 from ._stiffness import AbstractHookStiffness, ConstantStiffness
 
 __all__ = [
@@ -185,8 +185,8 @@ def flick_swimmer(
     n_flagellum: int = 30,
     n_body: int = 300,
     n_sub: int | tuple | str = "per_node",
-    eps_factor: float = 1.65,
-    body_eps_ratio: float = 0.35,
+    eps_factor: float = EPS_FACTOR,
+    body_eps_ratio: float = BODY_EPS_RATIO,
     gap: float = 0.0,
     contact_stiffness: float = 0.2,
 ) -> FlickSwimmer:
@@ -197,11 +197,10 @@ def flick_swimmer(
     torque-speed law in Hz, `FlickSwimmer.motor_torque_at`; default: `Motor()`, the
     typical torque held constant at every speed), `hook_stiffness` (default
     `ConstantStiffness(hook.EI)`), `n_hook` (>= 10 recommended; >= 1), `n_flagellum` (>= 2),
-    `n_body` (>= 50 body points), `n_sub` (quadrature points per rod node: "per_node"
-    (default): `jaxflick.rod.quadrature_counts`, enough that their spacing is <= the
-    node's own eps (1 on the hook, ceil(ds / eps) on the flagellum); "uniform": ceil(max ds
-    / max eps) on every node; an int or N+1 ints: as given), `eps_factor` (rod blob /
-    filament radius, in [0.5, 10]; 1.65 matches slender-body drag, tests/test_flick.py),
+    `n_body` (>= 50 body points), `n_sub`, `eps_factor` (the rod's centreline coupling,
+    `jaxflick.rod.centreline_coupling`: "per_node" quadrature gives 1 point on the hook and
+    ceil(ds / eps) on the flagellum; 1.65 filament radii matches slender-body drag,
+    tests/test_flick.py),
     `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
     in [0, L_H]), `contact_stiffness` (N/m, in [0, 100]: steric repulsion of the rod from
     itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN (the
@@ -216,7 +215,6 @@ def flick_swimmer(
     if not isinstance(motor, Motor):
         raise ValueError(f"motor = {motor!r} is invalid: need a jaxflick.params.Motor")
     check_range("motor.torque", abs(float(motor.torque)), low=1e-21, high=1e-16, unit="N m")
-    check_range("eps_factor", eps_factor, low=0.5, low_inclusive=True, high=10.0)
     check_range("body_eps_ratio", body_eps_ratio, high=2.0)
     check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
     check_range("contact_stiffness", contact_stiffness, low_inclusive=True, high=100.0, unit="N/m")
@@ -226,26 +224,12 @@ def flick_swimmer(
     rod = swimmer_rod(hook, flagellum, n_hook, n_flagellum, hook_ei=hook_stiffness.initial())
     bp, _, h = mesh.ellipsoid(body.a, body.b, int(n_body), center=mesh.body_center(body, gap))
     be = jnp.full((bp.shape[0],), body_eps_ratio * h)
-    radius = np.asarray(rod.radius)
-    node_r = np.concatenate([radius, radius[-1:]])  # node k takes segment k's radius
-    node_eps = jnp.asarray(eps_factor * node_r)
-    if isinstance(n_sub, str):
-        if n_sub not in ("per_node", "uniform"):
-            raise ValueError(f"n_sub = {n_sub!r} invalid; valid: 'per_node', 'uniform', ints")
-        if n_sub == "per_node":
-            n_sub = quadrature_counts(rod.ds, node_eps)
-        else:
-            n_sub = int(np.ceil(float(np.max(rod.ds)) / float(np.max(node_eps))))
-    if np.min(n_sub) < 1 or (np.ndim(n_sub) == 1 and len(n_sub) != node_eps.shape[0]):
-        raise ValueError(
-            f"n_sub = {n_sub} is invalid: need >= 1 (one or N+1 = {node_eps.shape[0]} counts)"
-        )
     a_bb = assemble(bp, be) / fluid.viscosity
     inv = jnp.linalg.inv(a_bb)
     return FlickSwimmer(
         rod=rod,
         n_hook=int(n_hook),
-        coupling=CentrelineCoupling(fluid.viscosity, node_eps, ds=rod.ds, n_sub=n_sub),
+        coupling=centreline_coupling(rod, fluid.viscosity, eps_factor=eps_factor, n_sub=n_sub),
         body_points=bp,
         body_eps=be,
         body_inverse=0.5 * (inv + inv.T),

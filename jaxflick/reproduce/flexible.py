@@ -46,8 +46,7 @@ def compute(quick: bool) -> dict:
     max_revs = 1.5 if quick else MAX_WINDOW_REVS
     n_transient = 30.0 if quick else 200.0
     rod = R.helix_rod(flag, n_seg)
-    eps = 3 * float(flag.filament_radius)
-    cp = R.CentrelineCoupling(viscosity=fluid.viscosity, eps=eps)
+    cp = R.centreline_coupling(rod, fluid.viscosity)
     from .stability import build_swimmer, stage_critical
 
     sw, sw_src = build_swimmer(quick)
@@ -113,7 +112,7 @@ def compute(quick: bool) -> dict:
                 steps=int(sol.num_steps),
             )
         )
-    return dict(rod=rod, cases=out, source=source, n_seg=n_seg, eps=eps, k_star=k_star)
+    return dict(rod=rod, cases=out, source=source, n_seg=n_seg, k_star=k_star)
 
 
 def run(out: Path, quick: bool) -> dict:
@@ -126,7 +125,10 @@ def run(out: Path, quick: bool) -> dict:
     disp = [c["displacement"] for c in cases]
     arc = [c["arclength"] for c in cases]
     k_star = res["k_star"]
-    note = f"base motion: {res['source']}; N = {res['n_seg']} segments, coupling (b) eps = 3a"
+    note = (
+        f"base motion: {res['source']}; N = {res['n_seg']} segments, coupling (b) eps = 1.65a, "
+        "loads spread per node"
+    )
     if any(c["truncated"] for c in cases):
         note += "; windows capped (quick)" if quick else "; some windows capped"
     fig = fig4(ks, disp, k_star=k_star, note=note[:220], arclength=arc)
@@ -147,7 +149,8 @@ def run(out: Path, quick: bool) -> dict:
     summary = {
         "base_motion_source": res["source"],
         "n_segments": res["n_seg"],
-        "coupling": "centreline regularized Stokeslets + rotlets + dipoles, eps = 3 a",
+        "coupling": "centreline regularized Stokeslets + rotlets + dipoles "
+        "(rod.centreline_coupling: eps = 1.65 a, loads spread over each node's arclength)",
         "endpoint_displacement_um": {f"{c['k']:.2f}": 1e6 * c["displacement"] for c in cases},
         "window_revolutions": {f"{c['k']:.2f}": c["duration_revs"] for c in cases},
         "precessing": {f"{c['k']:.2f}": c["precessing"] for c in cases},

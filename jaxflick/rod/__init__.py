@@ -15,9 +15,11 @@ from ._base import AbstractBaseMotion as AbstractBaseMotion
 from ._base import BaseMotion as BaseMotion
 from ._base import PrecessingRotation as PrecessingRotation
 from ._base import SteadyRotation as SteadyRotation
+from ._coupling import EPS_FACTOR as EPS_FACTOR
 from ._coupling import AbstractCoupling as AbstractCoupling
 from ._coupling import CentrelineCoupling as CentrelineCoupling
 from ._coupling import SegmentCoupling as SegmentCoupling
+from ._coupling import centreline_coupling as centreline_coupling
 from ._coupling import centreline_zeta_perp as centreline_zeta_perp
 from ._coupling import quadrature_counts as quadrature_counts
 from ._coupling import sub_points as sub_points
@@ -49,6 +51,8 @@ __all__ = [
     "SteadyRotation",
     "AbstractCoupling",
     "CentrelineCoupling",
+    "EPS_FACTOR",
+    "centreline_coupling",
     "SegmentCoupling",
     "centreline_zeta_perp",
     "quadrature_counts",

@@ -12,11 +12,13 @@ interaction with the cell body and hook is ignored, as in the paper (§III.B).
     radius: a continuous line of these Stokeslets has perpendicular drag per length for a
     mode of wavenumber k of zeta_perp(k) = 4 pi mu / (K0(k eps) + k eps K1(k eps))
     (`centreline_zeta_perp`), matching slender-body theory for radius a when eps ~ 1.65 a
-    (docs/references.md). Default eps = 3 filament radii (a few radii, smoother kernel; see the
-    sensitivity study in benchmarks/results_rod.md). Options used by `jaxflick.flick`: one
-    eps per node, each node's load spread over its arclength share at `n_sub` quadrature
-    points (`sub_points`, counts per node from `quadrature_counts`), and the coupling to
-    point forces of other bodies (`point_mobility`).
+    (docs/references.md). `centreline_coupling(rod, viscosity)` builds the package's one
+    default, used by `jaxflick.flick` and the Fig 4 stage: eps = 1.65 filament radii at each
+    node and each node's load spread over its arclength share at `n_sub` quadrature points
+    (`sub_points`, counts per node from `quadrature_counts`); with it a rigid helix of 30
+    segments has the thrust, drag and torque coefficients of the converged surface tube within
+    2% (benchmarks/results_helix.md), where one blob per node (the class's default n_sub = 1)
+    loses most of the thrust. `point_mobility` couples to point forces of other bodies.
 (a) `SegmentCoupling` — the paper's Appendix B: each node carries a rigid cylinder of length
     ds and filament radius a with `n_rings` x `n_around` surface regularized Stokeslets; the
     segment velocities satisfy per-segment force and torque constraints (Eqs B1-B4). Dense
@@ -85,6 +87,36 @@ def quadrature_counts(ds, eps):
     eps = np.broadcast_to(np.asarray(eps, dtype=float), (ds.size + 1,))
     span = np.maximum(np.concatenate([[0.0], ds]), np.concatenate([ds, [0.0]]))
     return tuple(int(max(1, np.ceil(a / e))) for a, e in zip(span, eps))
+
+
+EPS_FACTOR = 1.65  # rod blob / filament radius: slender-body drag (centreline_zeta_perp)
+
+
+def centreline_coupling(rod, viscosity, *, eps_factor=EPS_FACTOR, n_sub="per_node"):
+    """The package's centreline coupling (b) for `rod` (`jaxflick.flick`, the Fig 4 stage).
+
+    **Arguments:** `rod` (`Rod`), `viscosity` (Pa s), `eps_factor` (blob / filament radius, in
+    [0.5, 10]; node k takes segment k's radius, the last node the last segment's), `n_sub`:
+    "per_node" (default, `quadrature_counts`: sub-point spacing <= the node's eps), "uniform"
+    (ceil(max ds / max eps) on every node), an int, or N + 1 ints.
+
+    **Returns:** `CentrelineCoupling` with per-node eps, the rod's ds and the counts.
+    """
+    check_range("eps_factor", eps_factor, low=0.5, low_inclusive=True, high=10.0)
+    n = rod.n_segments
+    radius = np.broadcast_to(np.asarray(rod.radius, dtype=float), (n,))
+    ds = np.broadcast_to(np.asarray(rod.ds, dtype=float), (n,))
+    node_eps = eps_factor * np.concatenate([radius, radius[-1:]])
+    if isinstance(n_sub, str):
+        if n_sub not in ("per_node", "uniform"):
+            raise ValueError(f"n_sub = {n_sub!r} invalid; valid: 'per_node', 'uniform', ints")
+        if n_sub == "per_node":
+            n_sub = quadrature_counts(ds, node_eps)
+        else:
+            n_sub = int(np.ceil(float(np.max(ds)) / float(np.max(node_eps))))
+    if np.min(n_sub) < 1 or (np.ndim(n_sub) == 1 and len(n_sub) != n + 1):
+        raise ValueError(f"n_sub = {n_sub} is invalid: need >= 1 (one or N+1 = {n + 1} counts)")
+    return CentrelineCoupling(viscosity, jnp.asarray(node_eps), ds=rod.ds, n_sub=n_sub)
 
 
 def _rod_pair(xh, e):

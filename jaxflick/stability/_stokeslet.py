@@ -31,22 +31,26 @@ _BODY_PARAMETERS = ("body_length", "body_width")
 _FLAGELLUM_PARAMETERS = ("pitch", "helix_radius", "contour_length", "filament_radius")
 
 
-def _stokeslet_resolution(n_body, n_rings, n_per_ring, eps_ratio):
-    """Static mesh sizes (Python ints) and eps ratio; n_rings default: the Table I rule."""
+def _stokeslet_resolution(n_body, n_rings, n_per_ring, body_eps_ratio, flagellum_eps_ratio):
+    """Static mesh sizes (Python ints) and eps ratios; n_rings default: the Table I rule."""
     from .. import params as prm
     from .. import stokes
 
     n_body = stokes.DEFAULT_N_BODY if n_body is None else int(n_body)
     n_per_ring = stokes.DEFAULT_N_PER_RING if n_per_ring is None else int(n_per_ring)
     n_rings = stokes.default_rings(prm.Flagellum(), n_per_ring) if n_rings is None else int(n_rings)
-    eps_ratio = stokes.DEFAULT_EPS_RATIO if eps_ratio is None else float(eps_ratio)
+    body_eps_ratio = stokes.BODY_EPS_RATIO if body_eps_ratio is None else float(body_eps_ratio)
+    flagellum_eps_ratio = (
+        stokes.FLAGELLUM_EPS_RATIO if flagellum_eps_ratio is None else float(flagellum_eps_ratio)
+    )
     if n_body < 12 or n_rings < 2 or n_per_ring < 3:
         raise ValueError(
             f"n_body = {n_body}, n_rings = {n_rings}, n_per_ring = {n_per_ring} are invalid: "
             "need n_body >= 12, n_rings >= 2, n_per_ring >= 3"
         )
-    check_range("eps_ratio", eps_ratio, high=10.0)
-    return n_body, n_rings, n_per_ring, eps_ratio
+    check_range("body_eps_ratio", body_eps_ratio, high=10.0)
+    check_range("flagellum_eps_ratio", flagellum_eps_ratio, high=10.0)
+    return n_body, n_rings, n_per_ring, body_eps_ratio, flagellum_eps_ratio
 
 
 def _table1():
@@ -115,7 +119,8 @@ def stokeslet_resistances(
     n_body=None,
     n_rings=None,
     n_per_ring=None,
-    eps_ratio=None,
+    body_eps_ratio=None,
+    flagellum_eps_ratio=None,
     tangents: bool = True,
     derivative: str = "adjoint",
 ):
@@ -137,12 +142,15 @@ def stokeslet_resistances(
     **Arguments:** `params` dict name -> value (SI) for names in `GEOMETRY_PARAMETERS`
     (missing: Table I), `n_body` (default `stokes.DEFAULT_N_BODY`), `n_rings` (default the
     Table I ring rule of `stokes.flagellum_resistance`, 321), `n_per_ring` (default 7),
-    `eps_ratio` (default `stokes.DEFAULT_EPS_RATIO`), `tangents` (False: matrices only),
+    `body_eps_ratio`, `flagellum_eps_ratio` (defaults `stokes.BODY_EPS_RATIO`,
+    `stokes.FLAGELLUM_EPS_RATIO`), `tangents` (False: matrices only),
     `derivative` ("adjoint" or "direct", see above).
     **Returns:** `(R_body (6, 6), R_flag (6, 6), dR)` with `dR[name] = (dR_body/d ln p,
     dR_flag/d ln p)`, each (6, 6) (`{}` when `tangents` is False).
     """
-    nb, nr, npr, er = _stokeslet_resolution(n_body, n_rings, n_per_ring, eps_ratio)
+    nb, nr, npr, ebr, efr = _stokeslet_resolution(
+        n_body, n_rings, n_per_ring, body_eps_ratio, flagellum_eps_ratio
+    )
     q = {**_table1(), **(params or {})}
     unknown = set(q) - set(GEOMETRY_PARAMETERS)
     if unknown:
@@ -156,14 +164,14 @@ def stokeslet_resistances(
     z6 = jnp.zeros((6, 6))
     dR = {}
     if not tangents:
-        Rb = _body_jvp(lb, jnp.zeros(2), nb, er, derivative)[0]
-        Rf = _flag_jvp(lf, jnp.zeros(4), nr, npr, er, derivative)[0]
+        Rb = _body_jvp(lb, jnp.zeros(2), nb, ebr, derivative)[0]
+        Rf = _flag_jvp(lf, jnp.zeros(4), nr, npr, efr, derivative)[0]
         return Rb, Rf, dR
     for i, name in enumerate(_BODY_PARAMETERS):
-        Rb, t = _body_jvp(lb, jnp.eye(2)[i], nb, er, derivative)
+        Rb, t = _body_jvp(lb, jnp.eye(2)[i], nb, ebr, derivative)
         dR[name] = (t, z6)
     for i, name in enumerate(_FLAGELLUM_PARAMETERS):
-        Rf, t = _flag_jvp(lf, jnp.eye(4)[i], nr, npr, er, derivative)
+        Rf, t = _flag_jvp(lf, jnp.eye(4)[i], nr, npr, efr, derivative)
         dR[name] = (z6, t)
     return Rb, Rf, dR
 
@@ -216,7 +224,8 @@ def kh_sensitivities_stokeslet(
     n_body=None,
     n_rings=None,
     n_per_ring=None,
-    eps_ratio=None,
+    body_eps_ratio=None,
+    flagellum_eps_ratio=None,
     k_range=(0.25, 2.0),
     n_scan: int = 10,
     n_steps: int = 32,
@@ -234,8 +243,8 @@ def kh_sensitivities_stokeslet(
     **Arguments:** `params` (dict, SI; missing names: Table I), `names` (subset of
     `GEOMETRY_PARAMETERS` to differentiate), `hook_model` (default `swim.LinearHook()`),
     `motor` (`params.Motor`, default Table I), the static resolution `n_body`, `n_rings`,
-    `n_per_ring`, `eps_ratio` (see `stokeslet_resistances`), `k_range`, `n_scan`, `n_steps` as
-    `critical_kh`.
+    `n_per_ring`, `body_eps_ratio`, `flagellum_eps_ratio` (see `stokeslet_resistances`),
+    `k_range`, `n_scan`, `n_steps` as `critical_kh`.
     **Returns:** `(k_star, {name: d ln k*/d ln p})`.
     """
     names = tuple(names)
@@ -247,7 +256,12 @@ def kh_sensitivities_stokeslet(
     _check_scan(k_range, n_scan)
     _check_n_steps(n_steps)
     Rb, Rf, dR = stokeslet_resistances(
-        params, n_body=n_body, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio
+        params,
+        n_body=n_body,
+        n_rings=n_rings,
+        n_per_ring=n_per_ring,
+        body_eps_ratio=body_eps_ratio,
+        flagellum_eps_ratio=flagellum_eps_ratio,
     )
     sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor)
     dRb = jnp.stack([dR[n][0] for n in names])
@@ -264,7 +278,8 @@ def kh_star_stokeslet(
     n_body=None,
     n_rings=None,
     n_per_ring=None,
-    eps_ratio=None,
+    body_eps_ratio=None,
+    flagellum_eps_ratio=None,
     k_range=(0.25, 2.0),
     n_scan: int = 10,
     n_steps: int = 32,
@@ -282,7 +297,8 @@ def kh_star_stokeslet(
         n_body=n_body,
         n_rings=n_rings,
         n_per_ring=n_per_ring,
-        eps_ratio=eps_ratio,
+        body_eps_ratio=body_eps_ratio,
+        flagellum_eps_ratio=flagellum_eps_ratio,
         tangents=False,
     )
     sw = _stokeslet_swimmer(Rb, Rf, params, hook_model, motor)

@@ -28,9 +28,10 @@ from ._resistance import shift_resistance as shift_resistance
 from ._resistance import sphere_resistance as sphere_resistance
 from ._resistance import spheroid_coefficients as spheroid_coefficients
 from ._resistance import spheroid_resistance as spheroid_resistance
-from ._swimmer import DEFAULT_EPS_RATIO as DEFAULT_EPS_RATIO
+from ._swimmer import BODY_EPS_RATIO as BODY_EPS_RATIO
 from ._swimmer import DEFAULT_N_BODY as DEFAULT_N_BODY
 from ._swimmer import DEFAULT_N_PER_RING as DEFAULT_N_PER_RING
+from ._swimmer import FLAGELLUM_EPS_RATIO as FLAGELLUM_EPS_RATIO
 from ._swimmer import SwimmerSolution as SwimmerSolution
 from ._swimmer import body_points as body_points
 from ._swimmer import body_resistance as body_resistance
@@ -72,7 +73,8 @@ __all__ = [
     "body_points",
     "flagellum_points",
     "rotate_x",
-    "DEFAULT_EPS_RATIO",
+    "BODY_EPS_RATIO",
+    "FLAGELLUM_EPS_RATIO",
     "DEFAULT_N_BODY",
     "DEFAULT_N_PER_RING",
 ]

@@ -12,10 +12,12 @@ Loads reported (all linear in omega):
 * `M_x`: x-torque (about the origin) the hook exerts on the flagellum, = -M_M; the torque on
   the body is M_M e_x (Eq 6 with M_app = 0).
 
-Defaults: body with 800 equal-area points, flagellum tube with 7 points per ring and rings
-as far apart as the points on a ring (spacing 0.90 r, the finest resolution rule of the
-issue), eps = 0.35 x the local spacing on each surface (pair rule in `_assembly`); with these
-the sphere and the Table I spheroid match Oberbeck's drag within 1% (tests/test_stokes.py).
+Defaults: body with 800 equal-area points and eps = 0.35 x its point spacing
+(`BODY_EPS_RATIO`: the sphere and the Table I spheroid within 1% of Oberbeck's drags,
+tests/test_stokes.py); flagellum tube with 7 points per ring, rings as far apart as the points
+on a ring (spacing 0.90 r), and eps = 0.44 x that spacing (`FLAGELLUM_EPS_RATIO`: the helix's
+thrust, drag and torque coefficients within 2% of the tube's continuum limit,
+docs/references.md "Regularization"); the pair rule of `_assembly` joins the two surfaces.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ from ._assembly import _solve
 from ._resistance import _resistance, rigid_modes
 
 __all__ = [
-    "DEFAULT_EPS_RATIO",
+    "BODY_EPS_RATIO",
+    "FLAGELLUM_EPS_RATIO",
     "DEFAULT_N_BODY",
     "DEFAULT_N_PER_RING",
     "body_points",
@@ -47,7 +50,8 @@ __all__ = [
     "rotate_x",
 ]
 
-DEFAULT_EPS_RATIO = 0.35
+BODY_EPS_RATIO = 0.35
+FLAGELLUM_EPS_RATIO = 0.44
 DEFAULT_N_BODY = 800
 DEFAULT_N_PER_RING = 7
 
@@ -59,7 +63,7 @@ def rotate_x(points, phase):
     return points @ rot.T
 
 
-def body_points(body, *, n=DEFAULT_N_BODY, eps_ratio=DEFAULT_EPS_RATIO, gap=mesh.DEFAULT_GAP):
+def body_points(body, *, n=DEFAULT_N_BODY, eps_ratio=BODY_EPS_RATIO, gap=mesh.DEFAULT_GAP):
     """Body surface points (n, 3) centred at (-a - gap, 0, 0) and their eps (n,)."""
     check_range("gap", gap, low_inclusive=True, unit="m")
     check_range("eps_ratio", eps_ratio, high=10.0)
@@ -78,7 +82,7 @@ def flagellum_points(
     *,
     n_rings=None,
     n_per_ring=DEFAULT_N_PER_RING,
-    eps_ratio=DEFAULT_EPS_RATIO,
+    eps_ratio=FLAGELLUM_EPS_RATIO,
     phase=0.0,
     max_spacing_ratio=1.0,
 ):
@@ -104,7 +108,7 @@ def body_resistance(
     *,
     n=DEFAULT_N_BODY,
     eps=None,
-    eps_ratio=DEFAULT_EPS_RATIO,
+    eps_ratio=BODY_EPS_RATIO,
     gap=mesh.DEFAULT_GAP,
     method="dense",
     cache=True,
@@ -156,7 +160,7 @@ def flagellum_resistance(
     n_rings=None,
     n_per_ring=DEFAULT_N_PER_RING,
     eps=None,
-    eps_ratio=DEFAULT_EPS_RATIO,
+    eps_ratio=FLAGELLUM_EPS_RATIO,
     phase=0.0,
     max_spacing_ratio=1.0,
     method="dense",
@@ -290,11 +294,26 @@ def _swimmer_unit(body_pts, body_eps, flag_pts, flag_eps, viscosity, method):
 
 
 def _swimmer_arrays(
-    body, flagellum, fluid, phase, n_body, n_rings, n_per_ring, eps_ratio, gap, method, cache
+    body,
+    flagellum,
+    fluid,
+    phase,
+    n_body,
+    n_rings,
+    n_per_ring,
+    body_eps_ratio,
+    flagellum_eps_ratio,
+    gap,
+    method,
+    cache,
 ):
-    bp, be = body_points(body, n=n_body, eps_ratio=eps_ratio, gap=gap)
+    bp, be = body_points(body, n=n_body, eps_ratio=body_eps_ratio, gap=gap)
     fp, fe = flagellum_points(
-        flagellum, n_rings=n_rings, n_per_ring=n_per_ring, eps_ratio=eps_ratio, phase=phase
+        flagellum,
+        n_rings=n_rings,
+        n_per_ring=n_per_ring,
+        eps_ratio=flagellum_eps_ratio,
+        phase=phase,
     )
     check_separation(body, bp, be, fp, gap)
 
@@ -311,7 +330,8 @@ def _swimmer_arrays(
         n_body=n_body,
         n_rings=n_rings,
         n_per_ring=n_per_ring,
-        eps_ratio=eps_ratio,
+        body_eps_ratio=body_eps_ratio,
+        flagellum_eps_ratio=flagellum_eps_ratio,
         gap=gap,
     )
     return {k: jnp.asarray(v) for k, v in cached_arrays("free_swimmer", key, compute).items()}
@@ -327,7 +347,8 @@ def free_swimmer(
     n_body=DEFAULT_N_BODY,
     n_rings=None,
     n_per_ring=DEFAULT_N_PER_RING,
-    eps_ratio=DEFAULT_EPS_RATIO,
+    body_eps_ratio=BODY_EPS_RATIO,
+    flagellum_eps_ratio=FLAGELLUM_EPS_RATIO,
     gap=mesh.DEFAULT_GAP,
     method="dense",
     cache=True,
@@ -340,13 +361,25 @@ def free_swimmer(
     Omega_c + omega e_x about the origin.
 
     **Arguments:** `body`, `flagellum`, `fluid`, `omega` (rad/s), `phase` (flagellar spin angle
-    about x, rad), resolution keywords as `body_resistance` / `flagellum_resistance`, `gap`
+    about x, rad), resolution keywords as `body_resistance` / `flagellum_resistance` (the eps
+    ratios of the two surfaces as `body_eps_ratio`, `flagellum_eps_ratio`), `gap`
     (body pole to attachment, m), `method`, `cache` (the omega = 1 solution is cached on disk).
 
     **Returns:** `SwimmerSolution` (velocities and loads linear in omega; `phase_spread` 0).
     """
     unit = _swimmer_arrays(
-        body, flagellum, fluid, phase, n_body, n_rings, n_per_ring, eps_ratio, gap, method, cache
+        body,
+        flagellum,
+        fluid,
+        phase,
+        n_body,
+        n_rings,
+        n_per_ring,
+        body_eps_ratio,
+        flagellum_eps_ratio,
+        gap,
+        method,
+        cache,
     )
     return _scale(unit, omega)
 
@@ -379,6 +412,19 @@ def _scale(unit, omega, phase_spread=None):
     )
 
 
+# free_swimmer's keywords (after `phase`) with their defaults, shared by loads_at_speed.
+_SWIMMER_KEYWORDS = dict(
+    n_body=DEFAULT_N_BODY,
+    n_rings=None,
+    n_per_ring=DEFAULT_N_PER_RING,
+    body_eps_ratio=BODY_EPS_RATIO,
+    flagellum_eps_ratio=FLAGELLUM_EPS_RATIO,
+    gap=mesh.DEFAULT_GAP,
+    method="dense",
+    cache=True,
+)
+
+
 def loads_at_speed(
     body,
     flagellum,
@@ -401,7 +447,13 @@ def loads_at_speed(
     `phase_spread` measures the spread over `phases`).
     """
     check_range("speed", speed, unit="m/s")
-    if kwargs.get("n_rings") is None and not is_concrete(flagellum):
+    unknown = sorted(set(kwargs) - set(_SWIMMER_KEYWORDS))
+    if unknown:
+        raise TypeError(
+            f"loads_at_speed got unknown keywords {unknown}; valid: {sorted(_SWIMMER_KEYWORDS)}"
+        )
+    kwargs = {**_SWIMMER_KEYWORDS, **kwargs}
+    if kwargs["n_rings"] is None and not is_concrete(flagellum):
         raise ValueError(
             "n_rings = None needs concrete flagellum parameters; pass n_rings (an int) to "
             "differentiate with respect to the flagellum"
@@ -414,13 +466,7 @@ def loads_at_speed(
             flagellum,
             fluid,
             float(p),
-            kwargs.get("n_body", DEFAULT_N_BODY),
-            kwargs.get("n_rings"),
-            kwargs.get("n_per_ring", DEFAULT_N_PER_RING),
-            kwargs.get("eps_ratio", DEFAULT_EPS_RATIO),
-            kwargs.get("gap", mesh.DEFAULT_GAP),
-            kwargs.get("method", "dense"),
-            kwargs.get("cache", True),
+            **kwargs,
         )
         for p in phases
     ]

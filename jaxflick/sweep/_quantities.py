@@ -166,9 +166,11 @@ def _body_matrices(rows, options, fluid):
     if options["body_model"] == "spheroid":
         return np.asarray(_spheroid_matrices(fluid, *[jnp.asarray(rows[c]) for c in _BODY_COLUMNS]))
     uniq, inv = _unique_rows(rows, _BODY_COLUMNS)
-    kw = _resolution(options, "n_body", "eps_ratio")
+    kw = _resolution(options, "n_body", "body_eps_ratio")
     if "n_body" in kw:
         kw["n"] = kw.pop("n_body")
+    if "body_eps_ratio" in kw:
+        kw["eps_ratio"] = kw.pop("body_eps_ratio")
     mats = [np.asarray(stokes.body_resistance(_body(*u), fluid, gap=0.0, **kw)) for u in uniq]
     return np.stack(mats)[inv.ravel()]
 
@@ -180,7 +182,9 @@ def _flagellum_matrices(rows, options, fluid):
         cols = [jnp.asarray(rows[c]) for c in _FLAGELLUM_COLUMNS]
         return np.asarray(_rft_matrices(fluid, *cols, n=int(options["n_rft"])))
     uniq, inv = _unique_rows(rows, _FLAGELLUM_COLUMNS)
-    kw = _resolution(options, "n_rings", "n_per_ring", "eps_ratio")
+    kw = _resolution(options, "n_rings", "n_per_ring", "flagellum_eps_ratio")
+    if "flagellum_eps_ratio" in kw:
+        kw["eps_ratio"] = kw.pop("flagellum_eps_ratio")
     mats = [np.asarray(stokes.flagellum_resistance(_flagellum(*u), fluid, **kw)) for u in uniq]
     return np.stack(mats)[inv.ravel()]
 
@@ -243,7 +247,9 @@ def _prep_loads(rows, options):
         return {k: np.asarray(rows[k]) for k in _GEOMETRY + ("speed", "viscosity")}
     from .. import stokes
 
-    kw = _resolution(options, "n_body", "n_rings", "n_per_ring", "eps_ratio")
+    kw = _resolution(
+        options, "n_body", "n_rings", "n_per_ring", "body_eps_ratio", "flagellum_eps_ratio"
+    )
     n_ph = int(options["phases"])
     phases = tuple(2 * np.pi * np.arange(n_ph) / n_ph)
     out = {"F_x": [], "M_x": [], "rotation_rate": []}
@@ -321,7 +327,8 @@ register(
             "n_body": None,
             "n_rings": None,
             "n_per_ring": None,
-            "eps_ratio": None,
+            "body_eps_ratio": None,
+            "flagellum_eps_ratio": None,
             "n_rft": 400,
         },
         prepare=_prep_kh_star,
@@ -353,7 +360,8 @@ register(
             "n_body": None,
             "n_rings": None,
             "n_per_ring": None,
-            "eps_ratio": None,
+            "body_eps_ratio": None,
+            "flagellum_eps_ratio": None,
         },
         prepare=_prep_loads,
         compute=_compute_loads,
