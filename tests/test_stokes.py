@@ -21,7 +21,7 @@ from jaxflick.plots import fig1_mean
 MU = 1e-3
 
 
-def _sphere(n, a=1e-6, ratio=stokes.DEFAULT_EPS_RATIO):
+def _sphere(n, a=1e-6, ratio=stokes.BODY_EPS_RATIO):
     pts, _, h = mesh.ellipsoid(a, a, n)
     return pts, ratio * h
 
@@ -84,6 +84,81 @@ def test_dense_vs_matrix_free():
     r_d = stokes.resistance(pts, e, MU)
     r_g = stokes.resistance(pts, e, MU, method="gmres")
     assert float(jnp.max(jnp.abs(r_d - r_g)) / jnp.max(jnp.abs(r_d))) < 1e-10
+
+
+def _helix_tube(n_per_ring=6, n_rings=50, a=0.063e-6):
+    """A few hundred points on a tube around a short helix (radius 1 um, pitch 9.81 um)."""
+    k = 2 * np.pi / 9.81e-6
+    c = 1 / np.sqrt(1 + (k * 1e-6) ** 2)
+    x = np.linspace(0.0, 2 * np.pi * a / n_per_ring * (n_rings - 1), n_rings) * c
+    cen = np.stack([x, 1e-6 * np.cos(k * x), -1e-6 * np.sin(k * x)], 1)
+    tan = np.stack(
+        [np.full_like(x, c), -k * c * 1e-6 * np.sin(k * x), -k * c * 1e-6 * np.cos(k * x)], 1
+    )
+    pts = mesh._tube(
+        jnp.asarray(cen), jnp.asarray(tan / np.linalg.norm(tan, axis=1)[:, None]), a, n_per_ring
+    )
+    return pts, 2 * np.pi * a / n_per_ring
+
+
+def test_refined_matches_dense():
+    """float32 Cholesky + float64 refinement equals the float64 LU (per-point eps, 6 rhs)."""
+    pts, h = _helix_tube()
+    n = pts.shape[0]
+    e = 0.44 * h * jnp.linspace(0.8, 1.2, n)
+    rhs = stokes.rigid_modes(pts, jnp.mean(pts, axis=0)) * MU
+    x_d = np.asarray(stokes.solve(pts, e, rhs))
+    x_r, info = stokes.solve(pts, e, rhs, method="refined", return_info=True)
+    rel = np.linalg.norm(np.asarray(x_r) - x_d, axis=0) / np.linalg.norm(x_d, axis=0)
+    print(f"N = {n}: refined vs dense {rel.max():.1e}, {info}")
+    assert x_r.shape == rhs.shape and rel.max() < 1e-10
+    assert info["factorization"] == "cholesky" and info["residual"] <= 1e-12
+    assert 1 <= info["iterations"] <= 5
+    x1 = stokes.solve(pts, 0.44 * h, rhs[:, 3], method="refined", rtol=1e-13)
+    x1d = stokes.solve(pts, 0.44 * h, rhs[:, 3])
+    assert x1.shape == (3 * n,)
+    assert float(jnp.linalg.norm(x1 - x1d) / jnp.linalg.norm(x1d)) < 1e-10
+    with pytest.raises(RuntimeError, match="did not reach rtol = 1e-30.*30 iterations"):
+        stokes.solve(pts, e, rhs[:, :1], method="refined", rtol=1e-30)
+
+
+def test_refined_factorization_in_place_and_lu_fallback():
+    """The float32 Cholesky works in the assembled array (no full-size copy); a symmetric
+    indefinite matrix falls back to float32 LU with a warning and says so."""
+    import tracemalloc
+
+    from jaxflick.stokes._assembly import _factorize32
+
+    rng = np.random.default_rng(0)
+    m = 600
+    q = rng.standard_normal((m, m))
+    spd = (q @ q.T / m + np.eye(m)).astype(np.float32)
+    b = rng.standard_normal((m, 2)).astype(np.float32)
+    g = spd.copy()
+    tracemalloc.start()
+    solve32, name, _ = _factorize32(g, lambda out: None)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert name == "cholesky" and peak < 0.25 * g.nbytes
+    np.testing.assert_allclose(spd.astype(float) @ solve32(b), b, atol=1e-3)
+    ind = spd.copy()
+    ind[np.arange(0, m, 7), np.arange(0, m, 7)] -= 50.0  # symmetric, indefinite
+    g = ind.copy()
+    with pytest.warns(RuntimeWarning, match="Cholesky .* failed.*float32 LU"):
+        solve32, name, _ = _factorize32(g, lambda out: np.copyto(out, ind))
+    assert name == "lu"
+    x = solve32(b).astype(float)
+    r = ind.astype(float) @ x - b
+    assert np.linalg.norm(r) < 1e-3 * np.linalg.norm(ind.astype(float)) * np.linalg.norm(x)
+
+
+def test_refined_not_traceable():
+    pts, h = _helix_tube(5, 20)
+    rhs = stokes.rigid_modes(pts, jnp.zeros(3))[:, 0] * MU
+    with pytest.raises(TypeError, match="host-side.*cannot be traced"):
+        jax.jit(lambda p: stokes.solve(p, 0.44 * h, rhs, method="refined"))(pts)
+    with pytest.raises(TypeError, match="host-side.*cannot be traced"):
+        stokes.resistance(pts, 0.44 * h, MU, method="refined")
 
 
 def test_sphere_drag_default_resolution():
@@ -264,7 +339,7 @@ def test_bad_input():
         stokes.assemble(pts[:, :2], eps)
     with pytest.raises(ValueError, match="viscosity"):
         stokes.resistance(pts, eps, 0.0)
-    with pytest.raises(ValueError, match="method"):
+    with pytest.raises(ValueError, match="method = 'lu'.*'dense', 'gmres' or 'refined'"):
         stokes.solve(pts, eps, jnp.zeros(150), method="lu")
     with pytest.raises(ValueError, match="coarser than"):
         stokes.flagellum_resistance(Flagellum(), Fluid(), n_rings=50)
