@@ -92,9 +92,10 @@ def _flagellum_resistance(n_flag, eps_factor, n_sub):
 @pytest.mark.validation
 def test_centreline_flagellum_matches_surface_stokeslets():
     """Rigid flagellum resistance of the spread centreline blobs (eps = 1.65 a, the
-    slender-body match) vs the converged surface-Stokeslet tube of jaxflick.stokes: within
-    5% on the diagonal and 5% on the thrust coupling R[0, 3]. Without spreading (one point
-    per node, ds >> eps) the thrust coupling is only ~60%: nodes act as isolated spheres."""
+    slender-body match) vs the surface-Stokeslet tube of jaxflick.stokes at its default
+    resolution: within 5% on the diagonal and 5% on the thrust coupling R[0, 3] (measured
+    within 2.3% and +0.3%). Without spreading (one point per node, ds >> eps) the thrust
+    coupling is only ~60%: nodes act as isolated spheres."""
     ref = np.asarray(stokes.flagellum_resistance(FL, FLUID))
     r = _flagellum_resistance(30, 1.65, 6)
     ratio = np.diag(r) / np.diag(ref)
@@ -113,8 +114,8 @@ def test_centreline_flagellum_matches_surface_stokeslets():
 def test_rigid_swimmer_matches_hydrodynamics_issue(model):
     """Rigid hook + flagellum: our coupled mobility vs `stokes.free_swimmer` (surface
     Stokeslets on body and flagellum) at the same motor torque: speed within 3%, motor rate
-    within 6% (measured: -0.9% and -4.3%; the centreline flagellum is 3-4% more resistant
-    in rotation, test above), body counter-rotation within 3%."""
+    within 6% (measured: -1.1% and -1.6%; the centreline flagellum is 1.5% more resistant
+    in axial rotation, test above), body counter-rotation within 3%."""
     fs = stokes.free_swimmer(CellBody(), FL, FLUID, 1.0)
     omega = T_MOTOR / float(fs.M_x)
     ours = F.rigid_swimmer(model)
