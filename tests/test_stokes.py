@@ -424,3 +424,51 @@ def test_sphere_convergence_fine():
     print("h", hs, "translation errors", et, "order", convergence_order(hs, et))
     print("rotation errors", er, "order", convergence_order(hs, er))
     assert convergence_order(hs, et) > 0.5 and convergence_order(hs, er) > 0.5
+
+
+def _helix_tube(n_per_ring):
+    """Surface tube of the untapered helix of the regularization study (benchmarks/helix.py):
+    helix radius R = 1 um, filament radius 0.063 R, axial length 20.6 R, pitch 9.81 R; rings
+    of `n_per_ring` points as far apart as the points on a ring. Returns points, spacing h."""
+    rh = 1e-6
+    pitch, axial, a = 9.81 * rh, 20.6 * rh, 0.063 * rh
+    k = 2 * np.pi / pitch
+    c = 1 / np.sqrt(1 + (k * rh) ** 2)
+    length = axial / c
+    n_rings = int(np.ceil(length / (2 * np.pi * a / n_per_ring))) + 1
+    x = np.linspace(0.0, length, n_rings) * c
+    centre = np.stack([x, rh * np.cos(k * x), -rh * np.sin(k * x)], 1)
+    tangent = np.stack(
+        [np.full_like(x, c), -rh * k * c * np.sin(k * x), -rh * k * c * np.cos(k * x)], 1
+    )
+    pts = mesh._tube(jnp.asarray(centre), jnp.asarray(tangent), a, n_per_ring)
+    return pts, max(length / (n_rings - 1), 2 * np.pi * a / n_per_ring), axial
+
+
+def _axial_coefficients(n_per_ring, ratio, method):
+    """(A11, A12, A22) of the tube in units of mu R, mu R^2, mu R^3 (F, T on the fluid)."""
+    mu, rh = 1e-3, 1e-6
+    pts, h, axial = _helix_tube(n_per_ring)
+    k = stokes.rigid_modes(pts, jnp.array([axial / 2, 0.0, 0.0]))[:, jnp.array([0, 3])]
+    f = stokes.solve(pts, ratio * h, mu * k, method=method)
+    r = np.asarray(k.T @ f)
+    return np.array([r[0, 0] / rh, 0.5 * (r[0, 1] + r[1, 0]) / rh**2, r[1, 1] / rh**3]) / mu, h
+
+
+@pytest.mark.validation
+def test_default_flagellum_eps_within_two_percent_of_the_continuum_limit():
+    """The flagellar tube's default regularization (eps = FLAGELLUM_EPS_RATIO x spacing, 7
+    points per ring): A11, A12, A22 of the study helix within 2% of the continuum limit,
+    extrapolated linearly in the spacing h (the error is O(h), benchmarks/results_helix.md)
+    from 10 and 12 points per ring solved in the test (mixed-precision "refined" solves).
+    Measured +1.1%, -0.6%, +1.7%. The former 0.35 x spacing misses A12, the coefficient that
+    sets the thrust, by 3.3%."""
+    ratio = stokes.FLAGELLUM_EPS_RATIO
+    (c10, h10), (c12, h12) = (_axial_coefficients(m, ratio, "refined") for m in (10, 12))
+    limit = c12 + (c12 - c10) * h12 / (h10 - h12)
+    default, _ = _axial_coefficients(stokes.DEFAULT_N_PER_RING, ratio, "dense")
+    err = default / limit - 1
+    print(f"limit A11, A12, A22 = {np.round(limit, 4)}; default errors {np.round(100 * err, 2)}%")
+    assert np.all(np.abs(err) < 0.02), err
+    former, _ = _axial_coefficients(stokes.DEFAULT_N_PER_RING, 0.35, "dense")
+    assert former[1] / limit[1] - 1 < -0.02
