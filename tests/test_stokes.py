@@ -86,7 +86,7 @@ def test_dense_vs_matrix_free():
     assert float(jnp.max(jnp.abs(r_d - r_g)) / jnp.max(jnp.abs(r_d))) < 1e-10
 
 
-def _helix_tube(n_per_ring=6, n_rings=50, a=0.063e-6):
+def _short_helix_tube(n_per_ring=6, n_rings=50, a=0.063e-6):
     """A few hundred points on a tube around a short helix (radius 1 um, pitch 9.81 um)."""
     k = 2 * np.pi / 9.81e-6
     c = 1 / np.sqrt(1 + (k * 1e-6) ** 2)
@@ -103,7 +103,7 @@ def _helix_tube(n_per_ring=6, n_rings=50, a=0.063e-6):
 
 def test_refined_matches_dense():
     """float32 Cholesky + float64 refinement equals the float64 LU (per-point eps, 6 rhs)."""
-    pts, h = _helix_tube()
+    pts, h = _short_helix_tube()
     n = pts.shape[0]
     e = 0.44 * h * jnp.linspace(0.8, 1.2, n)
     rhs = stokes.rigid_modes(pts, jnp.mean(pts, axis=0)) * MU
@@ -153,7 +153,7 @@ def test_refined_factorization_in_place_and_lu_fallback():
 
 
 def test_refined_not_traceable():
-    pts, h = _helix_tube(5, 20)
+    pts, h = _short_helix_tube(5, 20)
     rhs = stokes.rigid_modes(pts, jnp.zeros(3))[:, 0] * MU
     with pytest.raises(TypeError, match="host-side.*cannot be traced"):
         jax.jit(lambda p: stokes.solve(p, 0.44 * h, rhs, method="refined"))(pts)
