@@ -8,7 +8,9 @@ import numpy as np
 
 MU = 1e-3
 RH = 1e-6  # helix radius (m); all coefficients are reported in units of mu R^k
-DENSE_MAX = 4200
+DENSE_MAX = 4200  # tube points solved by the float64 LU; larger: stokes "refined"
+STUDY_NPR = (5, 6, 7, 8, 9, 10, 12, 14, 16)
+STUDY_FAMILIES = ("ratio=0.44", "c=0.5", "ratio=0.35")
 HERE = os.path.dirname(os.path.abspath(__file__))
 JSON = os.path.join(HERE, "results_helix.json")
 
@@ -30,6 +32,27 @@ def save(key, value):
         data[key] = value
         with open(JSON, "w") as fh:
             json.dump(data, fh, indent=1, sort_keys=True)
+
+
+def nondim6(r6):
+    """6 x 6 resistance in SI -> units of mu R (F/U), mu R^2 (F/Omega, T/U), mu R^3 (T/Omega)."""
+    k = np.array([1, 1, 1, 2, 2, 2])
+    return np.asarray(r6) / (MU * RH ** (k[:, None] + k[None, :] - 1))
+
+
+def symmetry_frame(r6, pitch, axial):
+    """The 6 x 6 (about the centre) in the frame (x, n, x cross n), n the helix's two-fold axis
+    (through the centre, perpendicular to x, towards the centreline's midpoint). Rotation by
+    pi about n maps the helix onto itself, so entries (x, n), (n, x), (n, x cross n) and
+    (x cross n, n) of each 3 x 3 block vanish for the continuous helix (`SYM_ZERO`)."""
+    th = 2 * np.pi / pitch * axial / 2
+    q = np.array([[1.0, 0, 0], [0, np.cos(th), -np.sin(th)], [0, np.sin(th), np.cos(th)]])
+    p = np.kron(np.eye(2), q)
+    return p @ np.asarray(r6) @ p.T
+
+
+_S = np.array([-1, 1, -1, -1, 1, -1])
+SYM_ZERO = np.outer(_S, _S) < 0  # zero by the two-fold symmetry, in `symmetry_frame`
 
 
 def helix(pitch, axial, n):

@@ -3,7 +3,7 @@
 Run (each stage appends its raw numbers to benchmarks/results_helix.json, keyed by case, so a
 stage can be rerun or extended without recomputing the others):
 
-    python benchmarks/helix.py study      # surface tube vs points per ring, two eps rules
+    python benchmarks/helix.py study      # surface tube vs points per ring, three eps rules
     python benchmarks/helix.py pitch      # pitch table: tube, SBT, 1D model (GH, Lighthill)
     python benchmarks/helix.py swimmer    # distance per flagellar turn, Table I swimmer
     python benchmarks/helix.py report     # tables (markdown) and the figure from the json
@@ -14,7 +14,8 @@ radius a). Coefficients A11 = F_x/U_x (mu R), A12 = F_x/Omega_x (mu R^2), A22 = 
 
 * Surface tube: `mesh` tube points (rings of `n_per_ring`, ring spacing = point spacing on a
   ring, alternate rings staggered) with regularized Stokeslets; eps = ratio x spacing or
-  eps = c x a. Dense LU up to `DENSE_MAX` points, matrix-free GMRES above.
+  eps = c x a; the full 6 x 6 about the centre. Float64 LU up to `DENSE_MAX` points, above
+  it `stokes.solve(method="refined")` (float32 Cholesky in place + float64 refinement).
 * Centreline coupling: `rod.CentrelineCoupling` (Stokeslet + rotlet + dipole at the nodes).
 * SBT: `sbt.resistance` with `sbt.cylinder_radius`.
 * 1D model: `rft.helix_resistance`.
@@ -23,6 +24,7 @@ radius a). Coefficients A11 = F_x/U_x (mu R), A12 = F_x/Omega_x (mu R^2), A22 = 
 from __future__ import annotations
 
 import argparse
+import resource
 import time
 
 import jax
@@ -35,9 +37,12 @@ from _helix_common import (  # noqa: I001  (a script's sibling module)
     PITCHES,
     RH,
     SENSITIVITY,
+    STUDY_FAMILIES,
+    STUDY_NPR,
     helix,
     helix_curve,
     load,
+    nondim6,
     save,
 )
 
@@ -63,27 +68,35 @@ def axial_coefficients(r6):
     )
 
 
-def tube_coefficients(pitch, axial, a, npr, *, ratio=None, c=None, rtol=1e-7):
+def tube_coefficients(pitch, axial, a, npr, *, ratio=None, c=None, rtol=1e-12):
+    """Tube 6 x 6 about the centre: float64 LU up to DENSE_MAX points, "refined" above."""
     pts, h = tube(pitch, axial, a, npr)
     eps = ratio * h if ratio is not None else c * a
     n = pts.shape[0]
-    k = stokes.rigid_modes(pts, jnp.array([axial / 2, 0.0, 0.0]))[:, jnp.array([0, 3])]
-    method = "dense" if n <= DENSE_MAX else "gmres"
+    k = stokes.rigid_modes(pts, jnp.array([axial / 2, 0.0, 0.0]))
+    method = "dense" if n <= DENSE_MAX else "refined"
     t0 = time.perf_counter()
-    f = stokes.solve(pts, eps, MU * k, method=method, rtol=rtol)
-    r2 = np.asarray(k.T @ f)
+    f, info = stokes.solve(pts, eps, MU * k, method=method, rtol=rtol, return_info=True)
+    r6 = np.asarray(k.T @ f)
     dt = time.perf_counter() - t0
-    return dict(
-        A11=float(r2[0, 0] / (MU * RH)),
-        A12=float(0.5 * (r2[0, 1] + r2[1, 0]) / (MU * RH**2)),
-        A22=float(r2[1, 1] / (MU * RH**3)),
-        asym12=float(abs(r2[0, 1] - r2[1, 0]) / abs(r2[0, 1])),
+    r6n = nondim6(r6)
+    out = axial_coefficients(r6)
+    out.update(
+        asym12=float(abs(r6[0, 3] - r6[3, 0]) / abs(r6[0, 3])),
+        asym6=float(np.linalg.norm(r6n - r6n.T) / np.linalg.norm(r6n)),
+        R6=r6n.tolist(),
         n_points=int(n),
         spacing_over_a=float(h / a),
         eps_over_a=float(eps / a),
         method=method,
         seconds=dt,
+        peak_rss_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
     )
+    keys = ("factorization", "blas_threads", "iterations", "residual", "assembly_s")
+    for key in keys + ("factorization_s", "refinement_s"):
+        if key in info:
+            out[key] = info[key]
+    return out
 
 
 def centreline_coefficients(pitch, axial, a, n_seg, eps_over_a):
@@ -94,7 +107,7 @@ def centreline_coefficients(pitch, axial, a, n_seg, eps_over_a):
     return axial_coefficients(np.asarray(r6))
 
 
-def sbt_coefficients(pitch, axial, a, n=48, n_quad=None):
+def sbt_coefficients(pitch, axial, a, n=48, n_quad=None, full=False):
     curve, length = helix_curve(pitch, axial)
     r6 = sbt.resistance(
         curve,
@@ -105,7 +118,10 @@ def sbt_coefficients(pitch, axial, a, n=48, n_quad=None):
         n_quad=n_quad,
         about=jnp.array([axial / 2, 0.0, 0.0]),
     )
-    return axial_coefficients(np.asarray(r6))
+    out = axial_coefficients(np.asarray(r6))
+    if full:
+        out["R6"] = nondim6(np.asarray(r6)).tolist()
+    return out
 
 
 def rft_coefficients(pitch, axial, a, coefficients):
@@ -123,12 +139,13 @@ def stage_study(nprs, families):
     for fam in families:
         for npr in nprs:
             key = f"study/{fam}/{npr}"
-            if key in load():
+            if "R6" in load().get(key, {}):
                 continue
             kind, val = fam.split("=")
             kw = {"ratio": float(val)} if kind == "ratio" else {"c": float(val)}
+            print(f"{key}: {tube(g['pitch'], g['axial'], g['a'], npr)[0].shape[0]} points ...")
             res = tube_coefficients(g["pitch"], g["axial"], g["a"], npr, **kw)
-            print(key, res, flush=True)
+            print(key, {k: v for k, v in res.items() if k != "R6"}, flush=True)
             save(key, res)
     for n_seg in (22, 44, 88, 176, 352, 704):
         for e in (1.65, 3.0):
@@ -139,9 +156,9 @@ def stage_study(nprs, families):
                 save(key, res)
     for n in (8, 16, 32, 64):
         key = f"sbt_conv/{n}"
-        if key not in load():
+        if "R6" not in load().get(key, {}):
             t0 = time.perf_counter()
-            res = sbt_coefficients(g["pitch"], g["axial"], g["a"], n=n)
+            res = sbt_coefficients(g["pitch"], g["axial"], g["a"], n=n, full=True)
             res["seconds"] = time.perf_counter() - t0
             print(key, res, flush=True)
             save(key, res)
@@ -157,7 +174,7 @@ def stage_pitch(ratio=0.35, nprs=(5, 6, 7), pitches=PITCHES):
                 continue
             _, h = tube(pitch, axial, a, npr)
             pts, _ = tube(pitch, axial, a, npr)
-            if pts.shape[0] > DENSE_MAX:
+            if pts.shape[0] > DENSE_MAX:  # the pitch table stays on the float64 LU
                 print(key, "skipped:", pts.shape[0], "points > DENSE_MAX", flush=True)
                 continue
             res = tube_coefficients(pitch, axial, a, npr, ratio=ratio)
@@ -337,8 +354,8 @@ def main():
         "stage",
         choices=["study", "pitch", "swimmer", "downstream", "sensitivity", "body", "report"],
     )
-    ap.add_argument("--npr", type=int, nargs="*", default=[5, 6, 7, 8])
-    ap.add_argument("--families", nargs="*", default=["ratio=0.35", "ratio=0.5", "c=0.5"])
+    ap.add_argument("--npr", type=int, nargs="*", default=list(STUDY_NPR))
+    ap.add_argument("--families", nargs="*", default=list(STUDY_FAMILIES))
     ap.add_argument("--pitch-ratio", type=float, default=None)
     ap.add_argument("--pitches", type=int, nargs="*", default=list(PITCHES))
     args = ap.parse_args()
