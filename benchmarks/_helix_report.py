@@ -17,17 +17,6 @@ from _helix_common import (  # noqa: I001  (a script's sibling module)
 )
 
 
-def richardson(hs, vals):
-    """Continuum limit of values at spacings hs: least-squares A + B h (+ C h^2 with 3 or more
-    points). Returns (limit, spread): spread = |quadratic - linear| limit (0 if < 3 points)."""
-    hs, vals = np.asarray(hs, float), np.asarray(vals, float)
-    lin = np.polyfit(hs, vals, 1)[-1] if len(hs) >= 2 else vals[-1]
-    if len(hs) < 3:
-        return float(lin), float("nan")
-    quad = np.polyfit(hs, vals, 2)[-1]
-    return float(quad), float(abs(quad - lin))
-
-
 def _family(data, prefix):
     rows = sorted(
         (int(k.rsplit("/", 1)[1]), v) for k, v in data.items() if k.startswith(prefix + "/")
@@ -342,17 +331,29 @@ def report_text():
     if lim is not None:
         ref = {c: lim["coef"][i] for i, c in enumerate(COEF)}
         out.append("\n### Centreline coupling (rod.CentrelineCoupling) vs nodes\n")
-        out.append("Differences against the common reference limit of the tube.\n")
+        out.append(
+            "Differences against the common reference limit of the tube. One blob per node "
+            "(`rod.CentrelineCoupling`'s default n_sub = 1):\n"
+        )
         out.append("| eps/a | nodes | ds/a | A11 | A12 | A22 | vs tube limit |")
         out.append("|---|---|---|---|---|---|---|")
         _, _, length = helix(ISSUE["pitch"], ISSUE["axial"], 2)
-        for e in ("1.65", "3.0"):
-            for nseg, v in _family(data, f"centreline/eps={e}"):
-                d = " / ".join(f"{100 * (v[c] / ref[c] - 1):+.1f}%" for c in COEF)
+        for prefix, quad in (("centreline", "one blob per node"), ("centreline_spread", "")):
+            if quad == "":
                 out.append(
-                    f"| {e} | {nseg + 1} | {length / nseg / ISSUE['a']:.2f} | {v['A11']:.3f} | "
-                    f"{v['A12']:.3f} | {v['A22']:.3f} | {d} |"
+                    "\nEach node's load spread over its arclength share at ceil(ds / eps) "
+                    "points (`rod.centreline_coupling`, the package's coupling for `flick` and "
+                    "the Fig 4 stage, at eps = 1.65 a):\n"
                 )
+                out.append("| eps/a | nodes | ds/a | A11 | A12 | A22 | vs tube limit |")
+                out.append("|---|---|---|---|---|---|---|")
+            for e in ("1.65", "3.0"):
+                for nseg, v in _family(data, f"{prefix}/eps={e}"):
+                    d = " / ".join(f"{100 * (v[c] / ref[c] - 1):+.1f}%" for c in COEF)
+                    out.append(
+                        f"| {e} | {nseg + 1} | {length / nseg / ISSUE['a']:.2f} | "
+                        f"{v['A11']:.3f} | {v['A12']:.3f} | {v['A22']:.3f} | {d} |"
+                    )
     sbc = _family(data, "sbt_conv")
     if sbc:
         out.append("\n### Slender-body theory vs collocation nodes n (same helix)\n")
@@ -365,47 +366,47 @@ def report_text():
     return "\n".join(out)
 
 
+PITCH_FAMILY = "ratio=0.44"  # the package's flagellar default; its error is O(h) (study)
+
+
+def _linear_limit(rows, i, j):
+    """p = 1 Richardson limit per coefficient from the rows i, j (finer last) of a family."""
+    (_, a), (_, b) = rows[i], rows[j]
+    ha, hb = a["spacing_over_a"], b["spacing_over_a"]
+    return {c: b[c] + (b[c] - a[c]) * hb / (ha - hb) for c in COEF}
+
+
 def pitch_text(data):
     out = ["\n### Helix table (axial length 20 R, a = 0.063 R, untapered)\n"]
     out.append(
-        "Tube: eps = 0.35 x spacing, Richardson limit from the resolutions listed (linear in h "
-        "with 2, quadratic with 3). Differences relative to the tube limit.\n"
+        f"Tube: eps = 0.44 x spacing ({PITCH_FAMILY}, the package's flagellar default) at 7, 8 "
+        "and 10 points per ring (float64 LU up to DENSE_MAX points, `stokes.solve(method="
+        '"refined")` above); limit: Richardson with p = 1 (the order the study above observes '
+        "for eps tied to the spacing) from 8 and 10 per ring, +- its difference from the same "
+        "from 7 and 10. Differences relative to the tube limit; the last column is the "
+        "package default's own error (7 per ring).\n"
     )
     out.append(
-        "| P/R | coef | tube (points/ring) | tube limit | SBT | GH | Lighthill "
-        "| SBT | GH | Lighthill |"
+        "| P/R | coef | tube at 10/ring | tube limit | SBT | GH | Lighthill "
+        "| SBT | GH | Lighthill | 7/ring |"
     )
-    out.append("|---|---|---|---|---|---|---|---|---|---|")
+    out.append("|---|---|---|---|---|---|---|---|---|---|---|")
     table = {}
     for p in PITCHES:
-        rows = _family(data, f"pitch/{p}/tube/ratio=0.35")
-        if not rows or f"pitch/{p}/sbt" not in data:
+        rows = [r for r in _family(data, f"pitch/{p}/tube/{PITCH_FAMILY}") if r[0] in (7, 8, 10)]
+        if [n for n, _ in rows] != [7, 8, 10] or f"pitch/{p}/sbt" not in data:
             continue
-        hs = [v["spacing_over_a"] for _, v in rows]
+        lim, alt = _linear_limit(rows, 1, 2), _linear_limit(rows, 0, 2)
         for c in COEF:
-            lim = richardson(hs, [v[c] for _, v in rows])[0]
             s, g, l_ = (data[f"pitch/{p}/{m}"][c] for m in ("sbt", "gray-hancock", "lighthill"))
-            table[(p, c)] = (lim, s, g, l_)
-            npr = ",".join(str(n) for n, _ in rows)
+            table[(p, c)] = (lim[c], s, g, l_)
             out.append(
-                f"| {p} | {c} | {rows[-1][1][c]:.2f} ({npr}) | {lim:.2f} | {s:.2f} | {g:.2f} | "
-                f"{l_:.2f} | {100 * (s / lim - 1):+.1f}% | {100 * (g / lim - 1):+.1f}% | "
-                f"{100 * (l_ / lim - 1):+.1f}% |"
+                f"| {p} | {c} | {rows[2][1][c]:.2f} | {lim[c]:.2f} +- {abs(lim[c] - alt[c]):.2f} "
+                f"| {s:.2f} | {g:.2f} | {l_:.2f} | {100 * (s / lim[c] - 1):+.1f}% | "
+                f"{100 * (g / lim[c] - 1):+.1f}% | {100 * (l_ / lim[c] - 1):+.1f}% | "
+                f"{100 * (rows[0][1][c] / lim[c] - 1):+.1f}% |"
             )
     _figure(table)
-    extra = sorted(
-        (int(k.split("/")[1]), v)
-        for k, v in data.items()
-        if k.startswith("pitch/") and "/tube/ratio=0.44/7" in k
-    )
-    if extra:
-        out.append("\nCheck of eps = 0.44 h at 7 points per ring against the tube limit above:\n")
-        out.append("| P/R | A11 | A12 | A22 |")
-        out.append("|---|---|---|---|")
-        for p, v in extra:
-            if (p, "A11") in table:
-                cells = " | ".join(f"{100 * (v[c] / table[(p, c)][0] - 1):+.1f}%" for c in COEF)
-                out.append(f"| {p} | {cells} |")
     return "\n".join(out)
 
 

@@ -99,9 +99,19 @@ def tube_coefficients(pitch, axial, a, npr, *, ratio=None, c=None, rtol=1e-12):
     return out
 
 
-def centreline_coefficients(pitch, axial, a, n_seg, eps_over_a):
-    x, _, _ = helix(pitch, axial, n_seg + 1)
-    cp = rodmod.CentrelineCoupling(viscosity=MU, eps=eps_over_a * a)
+def centreline_coefficients(pitch, axial, a, n_seg, eps_over_a, spread=False):
+    """Rigid-helix coefficients of the centreline coupling: one blob per node, or (`spread`)
+    each node's load spread over its arclength share (`rod.centreline_coupling`'s
+    quadrature)."""
+    x, _, length = helix(pitch, axial, n_seg + 1)
+    if spread:
+        ds = np.full(n_seg, length / n_seg)
+        counts = rodmod.quadrature_counts(ds, eps_over_a * a)
+        cp = rodmod.CentrelineCoupling(
+            viscosity=MU, eps=eps_over_a * a, ds=jnp.asarray(ds), n_sub=counts
+        )
+    else:
+        cp = rodmod.CentrelineCoupling(viscosity=MU, eps=eps_over_a * a)
     q = jnp.tile(jnp.array([1.0, 0, 0, 0]), (n_seg + 1, 1))
     r6 = rodmod.rigid_resistance(cp, jnp.asarray(x), q, jnp.array([axial / 2, 0.0, 0.0]))
     return axial_coefficients(np.asarray(r6))
@@ -154,6 +164,18 @@ def stage_study(nprs, families):
                 res = centreline_coefficients(g["pitch"], g["axial"], g["a"], n_seg, e)
                 print(key, res, flush=True)
                 save(key, res)
+    stage_centreline_spread(g)
+
+
+def stage_centreline_spread(g=ISSUE):
+    """The package's coupling (`rod.centreline_coupling`: loads spread per node) vs segments."""
+    for n_seg in (10, 20, 30, 60, 120):
+        for e in (1.65, 3.0):
+            key = f"centreline_spread/eps={e}/{n_seg}"
+            if key not in load():
+                res = centreline_coefficients(g["pitch"], g["axial"], g["a"], n_seg, e, True)
+                print(key, res, flush=True)
+                save(key, res)
     for n in (8, 16, 32, 64):
         key = f"sbt_conv/{n}"
         if "R6" not in load().get(key, {}):
@@ -171,11 +193,6 @@ def stage_pitch(ratio=0.35, nprs=(5, 6, 7), pitches=PITCHES):
         for npr in nprs:
             key = f"pitch/{p}/tube/ratio={ratio}/{npr}"
             if key in load():
-                continue
-            _, h = tube(pitch, axial, a, npr)
-            pts, _ = tube(pitch, axial, a, npr)
-            if pts.shape[0] > DENSE_MAX:  # the pitch table stays on the float64 LU
-                print(key, "skipped:", pts.shape[0], "points > DENSE_MAX", flush=True)
                 continue
             res = tube_coefficients(pitch, axial, a, npr, ratio=ratio)
             print(key, res, flush=True)
@@ -220,33 +237,37 @@ def _untapered_swimmer_parts(fl, eps_ratio, npr=7):
     return pts, jnp.full((pts.shape[0],), eps_ratio * h), curve, length
 
 
-def stage_swimmer(eps_ratio=0.35):
+def stage_swimmer(body_ratio=stokes.BODY_EPS_RATIO, flagellum_ratio=stokes.FLAGELLUM_EPS_RATIO):
+    """Distance per flagellar turn from each model; Stokeslet eps = ratio x spacing per surface
+    (the package defaults; the 2026-12-16 rows used 0.35 on both, key ratio=0.35)."""
     from jaxflick.stokes._swimmer import _swimmer_unit  # custom (untapered) flagellum points
 
     body, fluid = params.CellBody(), params.Fluid()
     mu = float(fluid.viscosity)
     gap = jaxflick.mesh.DEFAULT_GAP
     rb = np.asarray(stokes.spheroid_resistance(body, fluid, gap=gap))
-    rb_s = np.asarray(stokes.body_resistance(body, fluid, gap=gap, eps_ratio=eps_ratio))
+    rb_s = np.asarray(stokes.body_resistance(body, fluid, gap=gap, eps_ratio=body_ratio))
     zeta = float(stokes.spheroid_coefficients(body.a, body.b, fluid.viscosity)[0])
     fl = params.Flagellum()
     for label in ("tapered", "untapered"):
-        key = f"swimmer/{label}/ratio={eps_ratio}"
+        key = f"swimmer/{label}/body={body_ratio},flagellum={flagellum_ratio}"
         if key in load():
             continue
         out = {}
         t0 = time.perf_counter()
         if label == "tapered":
-            full = stokes.free_swimmer(body, fl, fluid, eps_ratio=eps_ratio)
+            full = stokes.free_swimmer(
+                body, fl, fluid, body_eps_ratio=body_ratio, flagellum_eps_ratio=flagellum_ratio
+            )
             out["stokeslet_full"] = float(full.distance_per_flagellar_turn)
-            rf_s = np.asarray(stokes.flagellum_resistance(fl, fluid, eps_ratio=eps_ratio))
+            rf_s = np.asarray(stokes.flagellum_resistance(fl, fluid, eps_ratio=flagellum_ratio))
             rf_sbt = np.asarray(sbt.flagellum_resistance(fl, fluid))
             for c in ("gray-hancock", "lighthill"):
                 rr = np.asarray(rft.centreline_resistance(fl, fluid, c, spin_drag=True))
                 out[f"rft_{c}_6x6"] = _free(rb, rr)
         else:
-            fp, fe, curve, length = _untapered_swimmer_parts(fl, eps_ratio)
-            bp, be = stokes.body_points(body, eps_ratio=eps_ratio, gap=gap)
+            fp, fe, curve, length = _untapered_swimmer_parts(fl, flagellum_ratio)
+            bp, be = stokes.body_points(body, eps_ratio=body_ratio, gap=gap)
             unit = _swimmer_unit(bp, be, fp, fe, fluid.viscosity, "dense")
             v = np.asarray(unit["velocity"])
             w = np.asarray(unit["angular_velocity"])
@@ -352,7 +373,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument(
         "stage",
-        choices=["study", "pitch", "swimmer", "downstream", "sensitivity", "body", "report"],
+        choices=[
+            "study",
+            "centreline",
+            "pitch",
+            "swimmer",
+            "downstream",
+            "sensitivity",
+            "body",
+            "report",
+        ],
     )
     ap.add_argument("--npr", type=int, nargs="*", default=list(STUDY_NPR))
     ap.add_argument("--families", nargs="*", default=list(STUDY_FAMILIES))
@@ -361,6 +391,8 @@ def main():
     args = ap.parse_args()
     if args.stage == "study":
         stage_study(args.npr, args.families)
+    elif args.stage == "centreline":
+        stage_centreline_spread()
     elif args.stage == "pitch":
         if args.pitch_ratio is None:
             stage_pitch()
