@@ -285,10 +285,8 @@ def _factorize32(g, refill):
     again and float32 LU factorizes it, with a warning. Returns (solve32, name, threads):
     threads is 1 where OpenBLAS was limited to one thread (matrices over 2^31 bytes).
     """
-    try:
-        import scipy.linalg
-    except ImportError as err:  # scipy is not a dependency of the package
-        raise ImportError("stokes.solve(method='refined') needs scipy (pip install scipy)") from err
+    import scipy.linalg
+
     threads = 1 if g.nbytes >= _SINGLE_THREAD_BYTES else None
     a = g.T
     try:
