@@ -196,21 +196,12 @@ _REFINED_BLOCK_BYTES = 2**28  # float64 temporaries of one assembly row block
 
 @jax.jit
 def _assemble_rows32(xb, eb, points, eps):
-    # Rows of the target points xb (B, 3) against all sources: (3B, 3N) in float32, computed
-    # in float64 with the formulas of `stokeslet` (H1 delta + H2 dx dx, pair eps rule).
-    dx = xb[:, None, :] - points[None, :, :]
-    r2 = jnp.sum(dx * dx, axis=-1)
-    e2 = 0.5 * (eb[:, None] ** 2 + (eps**2)[None, :])
-    d = r2 + e2
-    h2 = 1.0 / (8.0 * jnp.pi * d * jnp.sqrt(d))
-    h1 = (r2 + 2 * e2) * h2
-    eye = jnp.eye(3)
-    blk = (
-        h1[:, None, :, None] * eye[None, :, None, :]
-        + h2[:, None, :, None] * jnp.transpose(dx, (0, 2, 1))[..., None] * dx[:, None, :, :]
-    )
-    b = xb.shape[0]
-    return blk.astype(jnp.float32).reshape(3 * b, 3 * points.shape[0])
+    # Rows of the target points xb (B, 3) against all sources, laid out as in `_assemble`:
+    # (3B, 3N), computed in float64 by the pair kernel and stored as float32.
+    inner = jax.vmap(_pair, in_axes=(None, None, 0, 0), out_axes=1)
+    outer = jax.vmap(inner, in_axes=(0, 0, None, None), out_axes=0)
+    blk = outer(xb, eb, points, eps).reshape(3 * xb.shape[0], 3 * points.shape[0])
+    return blk.astype(jnp.float32)
 
 
 def _fill32(out, points, eps):
