@@ -23,6 +23,7 @@ docs/references.md "Regularization"); the pair rule of `_assembly` joins the two
 from __future__ import annotations
 
 import functools
+import inspect
 from typing import NamedTuple
 
 import jax
@@ -412,17 +413,12 @@ def _scale(unit, omega, phase_spread=None):
     )
 
 
-# free_swimmer's keywords (after `phase`) with their defaults, shared by loads_at_speed.
-_SWIMMER_KEYWORDS = dict(
-    n_body=DEFAULT_N_BODY,
-    n_rings=None,
-    n_per_ring=DEFAULT_N_PER_RING,
-    body_eps_ratio=BODY_EPS_RATIO,
-    flagellum_eps_ratio=FLAGELLUM_EPS_RATIO,
-    gap=mesh.DEFAULT_GAP,
-    method="dense",
-    cache=True,
-)
+# free_swimmer's keywords after `phase`, with their defaults (shared by loads_at_speed).
+_SWIMMER_KEYWORDS = {
+    k: p.default
+    for k, p in inspect.signature(free_swimmer).parameters.items()
+    if p.kind is p.KEYWORD_ONLY and k != "phase"
+}
 
 
 def loads_at_speed(

@@ -135,8 +135,11 @@ def _unique_rows(rows, names):
     return np.unique(a, axis=0, return_inverse=True)
 
 
-def _resolution(options, *names):
-    return {n: options[n] for n in names if options.get(n) is not None}
+def _resolution(options, *names, **renamed):
+    """The options set (not None) as keywords: `names` as they are, `renamed` option name ->
+    keyword name."""
+    pairs = [(n, n) for n in names] + list(renamed.items())
+    return {kw: options[n] for n, kw in pairs if options.get(n) is not None}
 
 
 @jax.jit
@@ -166,11 +169,7 @@ def _body_matrices(rows, options, fluid):
     if options["body_model"] == "spheroid":
         return np.asarray(_spheroid_matrices(fluid, *[jnp.asarray(rows[c]) for c in _BODY_COLUMNS]))
     uniq, inv = _unique_rows(rows, _BODY_COLUMNS)
-    kw = _resolution(options, "n_body", "body_eps_ratio")
-    if "n_body" in kw:
-        kw["n"] = kw.pop("n_body")
-    if "body_eps_ratio" in kw:
-        kw["eps_ratio"] = kw.pop("body_eps_ratio")
+    kw = _resolution(options, n_body="n", body_eps_ratio="eps_ratio")
     mats = [np.asarray(stokes.body_resistance(_body(*u), fluid, gap=0.0, **kw)) for u in uniq]
     return np.stack(mats)[inv.ravel()]
 
@@ -182,9 +181,7 @@ def _flagellum_matrices(rows, options, fluid):
         cols = [jnp.asarray(rows[c]) for c in _FLAGELLUM_COLUMNS]
         return np.asarray(_rft_matrices(fluid, *cols, n=int(options["n_rft"])))
     uniq, inv = _unique_rows(rows, _FLAGELLUM_COLUMNS)
-    kw = _resolution(options, "n_rings", "n_per_ring", "flagellum_eps_ratio")
-    if "flagellum_eps_ratio" in kw:
-        kw["eps_ratio"] = kw.pop("flagellum_eps_ratio")
+    kw = _resolution(options, "n_rings", "n_per_ring", flagellum_eps_ratio="eps_ratio")
     mats = [np.asarray(stokes.flagellum_resistance(_flagellum(*u), fluid, **kw)) for u in uniq]
     return np.stack(mats)[inv.ravel()]
 
