@@ -1,4 +1,4 @@
-"""Shared test helpers: tree comparison and central finite differences."""
+"""Shared test helpers: tree comparison, central finite differences, the study helix."""
 
 from __future__ import annotations
 
@@ -111,3 +111,17 @@ def host_callbacks(fn, *args) -> int:
     solve) only add theirs when lowered."""
     text = jax.jit(fn).lower(*args).as_text()
     return text.count("python_cpu_callback")
+
+
+# The untapered left-handed helix of the regularization study (benchmarks/helix.py), along +x:
+# helix radius R = 1 um, filament radius 0.063 R, axial length 20.6 R, pitch 9.81 R.
+STUDY_R = 1e-6
+STUDY_PITCH, STUDY_AXIAL, STUDY_A = 9.81 * STUDY_R, 20.6 * STUDY_R, 0.063 * STUDY_R
+_STUDY_K = 2 * np.pi / STUDY_PITCH
+STUDY_LENGTH = STUDY_AXIAL * np.sqrt(1 + (_STUDY_K * STUDY_R) ** 2)  # contour length
+
+
+def study_helix(s):
+    """Centreline point (3,) of the study helix at arclength `s` (traceable)."""
+    x = s * STUDY_AXIAL / STUDY_LENGTH
+    return jnp.stack([x, STUDY_R * jnp.cos(_STUDY_K * x), -STUDY_R * jnp.sin(_STUDY_K * x)])

@@ -208,22 +208,15 @@ def test_default_centreline_coupling_matches_slender_body_theory():
     A12, A22 within 3% (measured +0.6%, -1.1%, +1.9%; both are within 2% of the converged
     surface tube, benchmarks/results_helix.md). One blob per node at eps = 3 a, the
     coupling the Fig 4 stage used before, has half the thrust coupling A12."""
+    from helpers import STUDY_A, STUDY_AXIAL, STUDY_LENGTH, study_helix
+
     from jaxflick import sbt
 
-    rh, mu = 1e-6, 1e-3
-    pitch, axial, a = 9.81 * rh, 20.6 * rh, 0.063 * rh
-    k = 2 * np.pi / pitch
-    c = 1 / np.sqrt(1 + (k * rh) ** 2)
-    length = axial / c
-
-    def curve(s):
-        x = s * c
-        return jnp.stack([x, rh * jnp.cos(k * x), -rh * jnp.sin(k * x)])
-
-    mid = jnp.array([axial / 2, 0.0, 0.0])
-    ref = np.asarray(sbt.resistance(curve, a, mu, length=length, about=mid, n=32))
+    mu, a, length = 1e-3, STUDY_A, STUDY_LENGTH
+    mid = jnp.array([STUDY_AXIAL / 2, 0.0, 0.0])
+    ref = np.asarray(sbt.resistance(study_helix, a, mu, length=length, about=mid, n=32))
     s = jnp.linspace(0.0, length, 31)
-    x = jax.vmap(curve)(s)
+    x = jax.vmap(study_helix)(s)
     rod = R.rod_from_shape(
         x, jnp.gradient(x, axis=0), EI=1e-24, GJ=1e-24, EA=1e-10, GA=1e-10, radius=a
     )

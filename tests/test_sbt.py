@@ -4,31 +4,21 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from helpers import STUDY_A, STUDY_AXIAL, STUDY_LENGTH, STUDY_R, central_difference, study_helix
 
 from jaxflick import Flagellum, Fluid, sbt, stokes
 
 MU = 1e-3
-RH = 1e-6
-# The untapered helix of the regularization study (benchmarks/helix.py): a = 0.063 R,
-# axial length 20.6 R, pitch 9.81 R.
-PITCH, AXIAL, A_FIL = 9.81 * RH, 20.6 * RH, 0.063 * RH
-_K = 2 * np.pi / PITCH
-_C = 1 / np.sqrt(1 + (_K * RH) ** 2)
-LENGTH = AXIAL / _C
-MID = jnp.array([AXIAL / 2, 0.0, 0.0])
+A_FIL, LENGTH = STUDY_A, STUDY_LENGTH
+MID = jnp.array([STUDY_AXIAL / 2, 0.0, 0.0])
 
 
 def _line(s):
     return jnp.stack([s, 0.0 * s, 0.0 * s])
 
 
-def _helix(s):
-    x = s * _C
-    return jnp.stack([x, RH * jnp.cos(_K * x), -RH * jnp.sin(_K * x)])
-
-
 def _helix_r(n, **kw):
-    return sbt.resistance(_helix, A_FIL, MU, length=LENGTH, about=MID, n=n, **kw)
+    return sbt.resistance(study_helix, A_FIL, MU, length=LENGTH, about=MID, n=n, **kw)
 
 
 @pytest.mark.parametrize("ratio", [0.03, 0.01, 0.003])
@@ -77,8 +67,8 @@ def test_helix_convergence_and_symmetry():
     assert e8 < 1e-2 and e12 < 1e-3 and e12 < e8 / 4
     asym = float(jnp.max(jnp.abs(ref - ref.T)) / jnp.max(jnp.abs(ref)))
     assert asym < 1e-6
-    other = jnp.array([0.0, 0.3 * RH, 0.0])
-    moved = sbt.resistance(_helix, A_FIL, MU, length=LENGTH, about=other, n=16)
+    other = jnp.array([0.0, 0.3 * STUDY_R, 0.0])
+    moved = sbt.resistance(study_helix, A_FIL, MU, length=LENGTH, about=other, n=16)
     shifted = stokes.shift_resistance(0.5 * (ref + ref.T), MID, other)
     np.testing.assert_allclose(moved, shifted, rtol=1e-9, atol=1e-9 * float(jnp.max(scale)))
     assert stokes.is_spd(moved)
@@ -100,14 +90,14 @@ def test_sampled_points_match_function_and_vmap():
     """Points sampled uniformly in arclength (cubic interpolation) give the function's R; vmap
     over two centrelines equals two separate calls (scaling the points by 1.1 scales R)."""
     s = np.linspace(0.0, LENGTH, 1025)
-    pts = np.asarray(jax.vmap(_helix)(jnp.asarray(s)))
+    pts = np.asarray(jax.vmap(study_helix)(jnp.asarray(s)))
     ref = _helix_r(12)
     both = jnp.stack([pts, pts * 1.1])
     out = jax.vmap(lambda p: sbt.resistance(p, A_FIL, MU, about=MID, n=12))(both)
     np.testing.assert_allclose(out[0], ref, rtol=1e-5, atol=1e-5 * float(jnp.max(jnp.abs(ref))))
     # 1.1 x the geometry with the same radius: compare with the function path, scaled helix
     big = sbt.resistance(
-        lambda q: 1.1 * _helix(q / 1.1), A_FIL, MU, length=1.1 * LENGTH, about=1.1 * MID, n=12
+        lambda q: 1.1 * study_helix(q / 1.1), A_FIL, MU, length=1.1 * LENGTH, about=1.1 * MID, n=12
     )
     np.testing.assert_allclose(out[1], big, rtol=1e-5, atol=1e-5 * float(jnp.max(jnp.abs(big))))
 
@@ -195,10 +185,9 @@ def test_finite_part_matrix_matches_quadrature():
 
 def test_gradient_matches_finite_difference():
     """d A12 / d(filament radius) of the study helix by jax.grad against a central difference."""
-    from helpers import central_difference
 
     def a12(r):
-        return sbt.resistance(_helix, r, MU, length=LENGTH, about=MID, n=8)[0, 3]
+        return sbt.resistance(study_helix, r, MU, length=LENGTH, about=MID, n=8)[0, 3]
 
     g = float(jax.grad(a12)(A_FIL))
     fd = float(central_difference(lambda r: float(a12(r)), A_FIL))

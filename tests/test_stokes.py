@@ -9,7 +9,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import central_difference, convergence_order
+from helpers import (
+    STUDY_A,
+    STUDY_AXIAL,
+    STUDY_LENGTH,
+    STUDY_R,
+    central_difference,
+    convergence_order,
+    study_helix,
+)
 from matplotlib.figure import Figure
 
 from jaxflick import CellBody, Flagellum, Fluid, mesh, rft, stokes
@@ -427,29 +435,21 @@ def test_sphere_convergence_fine():
 
 
 def _helix_tube(n_per_ring):
-    """Surface tube of the untapered helix of the regularization study (benchmarks/helix.py):
-    helix radius R = 1 um, filament radius 0.063 R, axial length 20.6 R, pitch 9.81 R; rings
-    of `n_per_ring` points as far apart as the points on a ring. Returns points, spacing h."""
-    rh = 1e-6
-    pitch, axial, a = 9.81 * rh, 20.6 * rh, 0.063 * rh
-    k = 2 * np.pi / pitch
-    c = 1 / np.sqrt(1 + (k * rh) ** 2)
-    length = axial / c
-    n_rings = int(np.ceil(length / (2 * np.pi * a / n_per_ring))) + 1
-    x = np.linspace(0.0, length, n_rings) * c
-    centre = np.stack([x, rh * np.cos(k * x), -rh * np.sin(k * x)], 1)
-    tangent = np.stack(
-        [np.full_like(x, c), -rh * k * c * np.sin(k * x), -rh * k * c * np.cos(k * x)], 1
-    )
-    pts = mesh._tube(jnp.asarray(centre), jnp.asarray(tangent), a, n_per_ring)
-    return pts, max(length / (n_rings - 1), 2 * np.pi * a / n_per_ring), axial
+    """Surface tube of the study helix (`helpers.study_helix`), rings of `n_per_ring` points
+    as far apart as the points on a ring. Returns points, spacing h."""
+    n_rings = int(np.ceil(STUDY_LENGTH / (2 * np.pi * STUDY_A / n_per_ring))) + 1
+    s = jnp.linspace(0.0, STUDY_LENGTH, n_rings)
+    centre = jax.vmap(study_helix)(s)
+    tangent = jax.vmap(jax.jacfwd(study_helix))(s)  # unit: s is the arclength
+    pts = mesh._tube(centre, tangent, STUDY_A, n_per_ring)
+    return pts, max(STUDY_LENGTH / (n_rings - 1), 2 * np.pi * STUDY_A / n_per_ring)
 
 
 def _axial_coefficients(n_per_ring, ratio, method):
     """(A11, A12, A22) of the tube in units of mu R, mu R^2, mu R^3 (F, T on the fluid)."""
-    mu, rh = 1e-3, 1e-6
-    pts, h, axial = _helix_tube(n_per_ring)
-    k = stokes.rigid_modes(pts, jnp.array([axial / 2, 0.0, 0.0]))[:, jnp.array([0, 3])]
+    mu, rh = 1e-3, STUDY_R
+    pts, h = _helix_tube(n_per_ring)
+    k = stokes.rigid_modes(pts, jnp.array([STUDY_AXIAL / 2, 0.0, 0.0]))[:, jnp.array([0, 3])]
     f = stokes.solve(pts, ratio * h, mu * k, method=method)
     r = np.asarray(k.T @ f)
     return np.array([r[0, 0] / rh, 0.5 * (r[0, 1] + r[1, 0]) / rh**2, r[1, 1] / rh**3]) / mu, h
