@@ -398,3 +398,51 @@ def test_contact_forces_are_internal_and_repel(model):
     rf = float(FL.filament_radius)
     assert float(fb[-1, 1]) == pytest.approx(k * (5e-9 + rf), rel=1e-6)
     assert abs(float(fb[-1, 0])) < 1e-6 * float(fb[-1, 1])
+
+
+def test_rigid_flagellum_swimmer_is_built_from_the_models_discretization():
+    """`rigid_flagellum_swimmer` at hook 6, flagellum 6, body 60: R_c equals the body points'
+    surface-Stokeslet resistance (`stokes.dense_resistance`, another route than the model's
+    stored inverse) to 1e-10; R_f equals the rigid resistance K^T M^-1 K of the flagellum
+    nodes alone (hook nodes dropped from the centreline mobility) about the hook's end,
+    solved here unscaled, to 1e-8; the motor is the model's."""
+    m = F.flick_swimmer(n_hook=6, n_flagellum=6, n_body=60, motor=Motor(T_MOTOR))
+    sw = F.rigid_flagellum_swimmer(m)
+    rc = stokes.dense_resistance(m.body_points, m.body_eps, FLUID.viscosity)
+    assert np.allclose(sw.body_resistance, rc, rtol=1e-10, atol=1e-10 * np.abs(rc).max())
+    x = np.asarray(m.rod.x_ref)
+    mob = np.asarray(m.coupling.mobility(jnp.asarray(x), None))[36:, 36:]
+    k = np.asarray(rigid_node_modes(jnp.asarray(x[6:]), jnp.asarray(x[6])))
+    rf = k.T @ np.linalg.solve(mob, k)
+    scale = np.sqrt(np.outer(np.diag(rf), np.diag(rf)))
+    assert np.max(np.abs(np.asarray(sw.flagellum_resistance) - rf) / scale) < 1e-8
+    assert float(sw.motor.torque) == T_MOTOR
+
+
+def test_without_interaction_body_and_rod_move_in_their_own_flows():
+    """`interaction=False` (hook 6, flagellum 6, body 60): the Schur matrices hold no
+    coupling (G = 0, M_eff = the rod's own mobility), and the rigid swimmer's 7 x 7
+    resistance (`rigid_swimmer`, whole-mobility route) is the sum of the body's and the
+    rod's own rigid resistances about the joint plus the rod's spin column, built here from
+    the separate blocks, to 1e-8; with the interaction the swimming speed differs."""
+    kw = dict(n_hook=6, n_flagellum=6, n_body=60, motor=Motor(T_MOTOR))
+    m0 = F.flick_swimmer(interaction=False, **kw)
+    x = m0.rod.x_ref
+    hm = F.hydro_matrices(m0, x)
+    mob = m0.coupling.mobility(x, None)
+    assert float(jnp.max(jnp.abs(hm.g))) == 0.0
+    assert np.allclose(hm.m_eff, 0.5 * (mob + mob.T), rtol=0, atol=1e-12 * float(jnp.max(mob)))
+    rb = stokes.dense_resistance(m0.body_points, m0.body_eps, FLUID.viscosity)
+    kr = np.asarray(rigid_node_modes(x, jnp.zeros(3)))
+    ex = np.tile([1.0, 0, 0], (x.shape[0], 1))
+    spin = np.concatenate([np.cross(ex, np.asarray(x)), ex], 1)
+    basis = np.concatenate([kr, spin.reshape(-1, 1)], 1)
+    r7 = basis.T @ np.linalg.solve(np.asarray(mob), basis)
+    r7[:6, :6] += np.asarray(rb)
+    got = np.asarray(F.rigid_swimmer(m0).R7)
+    scale = np.sqrt(np.outer(np.diag(r7), np.diag(r7)))
+    assert np.max(np.abs(got - r7) / scale) < 1e-8
+    m1 = F.flick_swimmer(**kw)
+    assert abs(float(F.rigid_swimmer(m1).speed / F.rigid_swimmer(m0).speed) - 1) > 0.01
+    with pytest.raises(ValueError, match="interaction"):
+        F.flick_swimmer(interaction=1, **kw)

@@ -322,3 +322,51 @@ def test_bad_input(model):
         F.periodic_orbit(model, richardson=True)
     with pytest.raises(ValueError, match="pieces"):
         F.periodic_orbit(model, pieces=0)
+
+
+def test_run_multiplier_recovers_a_known_pair():
+    """A section sequence built from a known complex pair (|mu| = 1.012, 0.16 rad per
+    revolution), a constant orbit value per component and a faster mode (0.4^n): the fitted
+    multiplier is the pair's to 1e-10 without the fast mode, to 1e-6 with it after 30
+    sections skipped; the growth rate is log|mu| / period."""
+    mu = 1.012 * np.exp(0.16j)
+    n = np.arange(60)
+    times = 0.9e-3 * (n + 1)
+    vec = np.array([0.3 + 0.2j, -0.1 + 0.5j])
+    clean = np.real(1e-3 * mu ** n[:, None] * vec[None]) + np.array([0.02, -0.01])
+    r = F.run_multiplier(times, clean)
+    assert abs(r.multiplier - mu) < 1e-10
+    assert abs(r.growth_rate - np.log(1.012) / 0.9e-3) < 1e-6
+    assert abs(r.angle - 0.16) < 1e-10 and r.sections == 60 and r.residual < 1e-8
+    fast = clean + 1e-3 * 0.4 ** n[:, None] * np.array([1.0, -2.0])
+    r2 = F.run_multiplier(times, fast, skip=30)
+    assert abs(r2.multiplier - mu) < 1e-6 and r2.sections == 30
+    assert abs(F.run_multiplier(times, clean[:, 0]).multiplier - mu) < 1e-10  # one component
+    with pytest.raises(ValueError, match="skip"):
+        F.run_multiplier(times, clean, skip=-1)
+    with pytest.raises(ValueError, match="run longer"):
+        F.run_multiplier(times[:6], clean[:6])
+
+
+def test_section_hook_tangent_at_the_motor_angle_crossings():
+    """States with the motor angle growing at a constant rate and a fixed shape: the sections
+    fall at t = 2 pi n / rate (exact for a linear psi), the tangent there is the shape's
+    hook-end d3; a reversed run is refused."""
+    m = F.flick_swimmer(**SMALL)
+    v0 = np.asarray(F.initial_state(m, 0.1))
+    rate = 2 * np.pi * 1100.0
+    ts = np.linspace(0.0, 4.5e-3, 300)
+    ys = np.tile(v0, (ts.size, 1))
+    ys[:, 7] = rate * ts
+    sol = F.FlickSolution(ts, ys, 0, 0, 0.0)
+    times, d3 = F.section_hook_tangent(m, sol)
+    n = np.arange(1, times.size + 1)
+    assert times.size == 4 and np.allclose(times, 2 * np.pi * n / rate, rtol=1e-12, atol=0)
+    p = F.unpack(m, jnp.asarray(v0))[4][m.n_hook - 1]
+    from jaxflick.geometry import qmat
+
+    assert np.allclose(d3, np.asarray(qmat(p))[:, 2][None], atol=1e-14)
+    assert np.degrees(np.arccos(d3[0, 0])) == pytest.approx(np.degrees(0.1), abs=1e-8)
+    ys[:, 7] = -rate * ts
+    with pytest.raises(ValueError, match="forward run"):
+        F.section_hook_tangent(m, F.FlickSolution(ts, ys, 0, 0, 0.0))

@@ -330,3 +330,24 @@ def test_quick_mode_kh_star_is_the_default_model_coarser(k_default):
     k_quick = _kh_star(**QUICK_RESOLUTION)
     print(f"k_H*: default {k_default:.5f}, quick {k_quick:.5f}")
     assert abs(k_quick - k_default) < 0.03 * k_default
+
+
+@pytest.mark.validation
+def test_coupled_models_rigid_swimmer_converges_to_the_surface_kh_star(k_default):
+    """k_H* of `flick.rigid_flagellum_swimmer` (the coupled model's body points and flagellum
+    centreline blobs, another discretization of the same rigid swimmer) against the surface
+    Stokeslets' default: within 1.5% at the coupled model's default resolution (hook 20,
+    flagellum 30, body 200) and 1% at its fine one (40/40/400); its small test resolution
+    (flagellum 6 segments: not a helix, about 1.5 segments per turn) is > 30% low, which is
+    why the coupled onset there is compared with this k_H* at the same resolution."""
+    from jaxflick import flick as F
+
+    ks = {}
+    for name in ("small", "default", "fine"):
+        nh, nf, nb = F.RESOLUTIONS[name]
+        m = F.flick_swimmer(n_hook=nh, n_flagellum=nf, n_body=nb)
+        ks[name] = float(st.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+    print(f"k_H*: surface {k_default:.4f}, coupled model's discretization {ks}")
+    assert abs(ks["default"] / k_default - 1) < 0.015
+    assert abs(ks["fine"] / k_default - 1) < 0.01
+    assert ks["small"] < 0.7 * k_default

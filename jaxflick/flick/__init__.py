@@ -8,14 +8,17 @@ the hook base; the whole swimmer is force- and torque-free.
 Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 `ConstantStiffness`, `WindingStiffness`; `initial_state`, `simulate` (`FlickSolution`,
 result codes `SIMULATE_RESULTS`), `instantaneous` (`Instant`), `rigid_swimmer`
-(`RigidSwimming`), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`,
-`trajectory`, `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`,
-`hook_contact`, `motor_rate`, `flick_event`; `run_flick` (one cached run end to end,
+(`RigidSwimming`), `rigid_flagellum_swimmer` (the paper's Eq 7 swimmer at the same
+resolution), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`, `trajectory`,
+`reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`,
+`motor_rate`, `flick_event`, `section_hook_tangent`, `run_multiplier` (`RunMultiplier`: the
+leading multiplier measured from a run); `run_flick` (one cached run end to end,
 `FlickRun`); Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
 `periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results. The motor is a
 `jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
 """
 
+from ._analysis import RunMultiplier as RunMultiplier
 from ._analysis import balance_residual as balance_residual
 from ._analysis import deflection as deflection
 from ._analysis import envelope as envelope
@@ -25,6 +28,8 @@ from ._analysis import hook_contact as hook_contact
 from ._analysis import motor_rate as motor_rate
 from ._analysis import onset as onset
 from ._analysis import reorientation as reorientation
+from ._analysis import run_multiplier as run_multiplier
+from ._analysis import section_hook_tangent as section_hook_tangent
 from ._analysis import trajectory as trajectory
 from ._dynamics import SIMULATE_RESULTS as SIMULATE_RESULTS
 from ._dynamics import FlickSolution as FlickSolution
@@ -57,6 +62,7 @@ from ._return_map import return_map as return_map
 from ._return_map import shape_chart as shape_chart
 from ._rigid import RigidMotion as RigidMotion
 from ._rigid import RigidSwimming as RigidSwimming
+from ._rigid import rigid_flagellum_swimmer as rigid_flagellum_swimmer
 from ._rigid import rigid_swimmer as rigid_swimmer
 from ._rigid import rigid_trajectory as rigid_trajectory
 from ._run import RESOLUTIONS as RESOLUTIONS
@@ -89,6 +95,9 @@ __all__ = [
     "growth_rate",
     "onset",
     "reorientation",
+    "RunMultiplier",
+    "run_multiplier",
+    "section_hook_tangent",
     "run_flick",
     "trajectory",
     "flick_swimmer",
@@ -98,6 +107,7 @@ __all__ = [
     "instantaneous",
     "lab_rod",
     "rigid_swimmer",
+    "rigid_flagellum_swimmer",
     "rigid_trajectory",
     "RigidMotion",
     "simulate",

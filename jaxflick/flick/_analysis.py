@@ -1,4 +1,6 @@
-"""What a flick run shows: deflection angles, trajectory, reorientation, balance, growth rate.
+"""What a flick run shows: deflection angles, trajectory, reorientation, balance, growth rate,
+and the leading Floquet multiplier measured from a run (`section_hook_tangent`,
+`run_multiplier`).
 
 Angles (degrees), in body axes: `hook` = angle between the body axis (+x) and the tangent d3
 at the hook's end (the paper's hook deflection theta, Fig 2); `flagellum` = angle between the
@@ -8,6 +10,8 @@ body axis at ts[0] and at each saved time, in the lab.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import equinox as eqx
 import jax
@@ -36,6 +40,9 @@ __all__ = [
     "envelope",
     "growth_rate",
     "onset",
+    "section_hook_tangent",
+    "RunMultiplier",
+    "run_multiplier",
 ]
 
 
@@ -191,3 +198,98 @@ def onset(k_h, rates):
         if r[i] > 0 >= r[i + 1]:
             return float(k[i] + (k[i + 1] - k[i]) * r[i] / (r[i] - r[i + 1]))
     return float("nan")
+
+
+def section_hook_tangent(model: FlickSwimmer, sol: FlickSolution):
+    """The hook's end tangent at the sections psi = 2 pi n of a run (the return map's section).
+
+    The tangent d3 of the frame at the hook's end, in the motor frame (`unpack`'s p), at each
+    saved state; linearly interpolated in psi to every multiple of 2 pi the run crosses
+    (n >= 1). Save densely (tens of states per revolution): the interpolation error is
+    O(dpsi^2) times the tangent's variation within one revolution, which in the motor frame
+    comes only from the body mesh breaking the body's axial symmetry.
+    **Returns:** `(times (K,) s, tangents (K, 3))` at the K crossings.
+    """
+    ys = np.asarray(sol.ys)
+    psi = ys[:, 7]
+    if np.any(np.diff(psi) <= 0):
+        raise ValueError(
+            "section_hook_tangent needs a forward run: the motor angle must increase between "
+            "saved states (save more densely, or the motor is reversed)"
+        )
+    p = np.asarray(jax.vmap(lambda v: unpack(model, v)[4][model.n_hook - 1])(jnp.asarray(ys)))
+    d3 = np.asarray(qmat(jnp.asarray(p)))[:, :, 2]
+    marks = 2 * np.pi * np.arange(1, int(np.floor(psi[-1] / (2 * np.pi))) + 1)
+    marks = marks[marks > psi[0]]
+    i = np.searchsorted(psi, marks) - 1
+    w = ((marks - psi[i]) / (psi[i + 1] - psi[i]))[:, None]
+    ts = np.asarray(sol.ts)
+    return ts[i] + w[:, 0] * (ts[i + 1] - ts[i]), (1 - w) * d3[i] + w * d3[i + 1]
+
+
+class RunMultiplier(NamedTuple):
+    """The leading multiplier of a run's section sequence (`run_multiplier`).
+
+    **Attributes:** `multiplier` (complex; the larger-modulus root of the fitted recurrence),
+    `growth_rate` (1/s, log|multiplier| / period: > 0 the orbit is unstable), `angle` (rad
+    per revolution, |arg multiplier|), `period` (s, mean time between sections), `residual`
+    (rms misfit of the recurrence / rms of the fluctuation), `sections` (number used).
+    """
+
+    multiplier: complex
+    growth_rate: float
+    angle: float
+    period: float
+    residual: float
+    sections: int
+
+
+def run_multiplier(times, samples, *, skip: int = 0) -> RunMultiplier:
+    """Leading multiplier of a sequence sampled once per revolution, by least squares.
+
+    Near a periodic orbit whose leading multipliers are one complex pair (or one real
+    multiplier; the faster modes decayed), any linear observable x_n at the n-th section
+    obeys x_{n+2} = a x_{n+1} + b x_n + c (c: the orbit's value x* times 1 - a - b); a, b
+    (shared by the components) and one c per component come from one least-squares fit, and
+    the multipliers are the roots of z^2 - a z - b. Independent of the Floquet machinery:
+    applied to `simulate` runs it checks `floquet` and `critical_kh` by direct integration.
+
+    **Arguments:** `times` (K,) s of the sections, `samples` (K,) or (K, c) observables there
+    (e.g. `section_hook_tangent`'s y, z components), `skip` (sections dropped at the start:
+    the transient of the faster modes).
+    **Returns:** `RunMultiplier`.
+    """
+    x = np.asarray(samples, float)
+    x = x[:, None] if x.ndim == 1 else x
+    t = np.asarray(times, float)
+    if int(skip) < 0:
+        raise ValueError(f"skip = {skip} is invalid: need >= 0")
+    x, t = x[int(skip) :], t[int(skip) :]
+    k, c = x.shape
+    if k < 5 + c or t.shape[0] != k:
+        raise ValueError(
+            f"run_multiplier: {k} sections after skip = {skip} (need >= {5 + c}) and as many "
+            "times as samples; run longer"
+        )
+    n = k - 2
+    rows = np.zeros((n * c, 2 + c))
+    for j in range(c):
+        rows[j * n : (j + 1) * n, 0] = x[1:-1, j]
+        rows[j * n : (j + 1) * n, 1] = x[:-2, j]
+        rows[j * n : (j + 1) * n, 2 + j] = 1.0
+    rhs = x[2:].T.reshape(-1)
+    coef, *_ = np.linalg.lstsq(rows, rhs, rcond=None)
+    a, b = coef[:2]
+    roots = np.roots([1.0, -a, -b]).astype(complex)
+    lead = complex(roots[np.argmax(np.abs(roots))])
+    fluct = x - x.mean(axis=0)
+    resid = np.sqrt(np.mean((rows @ coef - rhs) ** 2) / np.mean(fluct**2))
+    period = float(np.mean(np.diff(t)))
+    return RunMultiplier(
+        lead,
+        float(np.log(abs(lead)) / period),
+        float(abs(np.angle(lead))),
+        period,
+        float(resid),
+        int(k),
+    )

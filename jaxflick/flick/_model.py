@@ -61,7 +61,8 @@ class FlickSwimmer(eqx.Module):
     relative to the body; its torque-speed law in Hz, `motor_torque_at`), `hook_stiffness`
     (EI(t)), `hook_twist_ratio` (GJ / EI of the hook),
     `body` (the CellBody), `gap`, `contact_stiffness` (N/m, the steric penalty of
-    `contact_energy`; 0: none).
+    `contact_energy`; 0: none), `interaction` (static; False drops the body-rod
+    hydrodynamic interaction, the paper's Eq 7 assumption, to isolate its effect).
     """
 
     rod: Rod
@@ -77,6 +78,7 @@ class FlickSwimmer(eqx.Module):
     body: CellBody
     gap: jnp.ndarray
     contact_stiffness: jnp.ndarray
+    interaction: bool = eqx.field(static=True, default=True)
 
     @property
     def n_nodes(self) -> int:
@@ -189,6 +191,7 @@ def flick_swimmer(
     body_eps_ratio: float = BODY_EPS_RATIO,
     gap: float = 0.0,
     contact_stiffness: float = 0.2,
+    interaction: bool = True,
 ) -> FlickSwimmer:
     """Build the coupled swimmer (module doc); defaults Table I, hook EI = hook.EI.
 
@@ -204,7 +207,9 @@ def flick_swimmer(
     `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
     in [0, L_H]), `contact_stiffness` (N/m, in [0, 100]: steric repulsion of the rod from
     itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN (the
-    motor torque over the hook radius) push a node only 1 nm into contact).
+    motor torque over the hook radius) push a node only 1 nm into contact), `interaction`
+    (True: the body's and the rod's flows act on each other, the full model; False: each
+    moves in its own flow only, as the paper's rigid-flagellum model assumes).
     **Returns:** `FlickSwimmer`.
     """
     body = CellBody() if body is None else body
@@ -218,6 +223,8 @@ def flick_swimmer(
     check_range("body_eps_ratio", body_eps_ratio, high=2.0)
     check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
     check_range("contact_stiffness", contact_stiffness, low_inclusive=True, high=100.0, unit="N/m")
+    if not isinstance(interaction, bool):
+        raise ValueError(f"interaction = {interaction!r} is invalid: it must be True or False")
     if int(n_body) < 50:
         raise ValueError(f"n_body = {n_body} is invalid: need >= 50 body points")
     hook_stiffness = ConstantStiffness(hook.EI) if hook_stiffness is None else hook_stiffness
@@ -240,6 +247,7 @@ def flick_swimmer(
         body=body,
         gap=jnp.asarray(float(gap)),
         contact_stiffness=jnp.asarray(float(contact_stiffness)),
+        interaction=interaction,
     )
 
 
@@ -284,8 +292,10 @@ def contact_forces(model: FlickSwimmer, x):
 
 
 def rod_body_mobility(model: FlickSwimmer, x):
-    """A_rb (6n, 3 n_b): [u; w] at the rod nodes x (N+1, 3) from the body point forces."""
-    return model.coupling.point_mobility(x, model.body_points, model.body_eps)
+    """A_rb (6n, 3 n_b): [u; w] at the rod nodes x (N+1, 3) from the body point forces
+    (zero when the model has no body-rod `interaction`)."""
+    a_rb = model.coupling.point_mobility(x, model.body_points, model.body_eps)
+    return a_rb if model.interaction else jnp.zeros_like(a_rb)
 
 
 def load_map(x):

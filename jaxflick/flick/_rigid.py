@@ -18,9 +18,15 @@ from .._validate import check_range
 from ..geometry import qaxisangle, qdot_from_omega, qnormalize, qrotate
 from ..stokes import rigid_modes, rigid_node_modes
 from ._dynamics import unpack
-from ._model import FlickSwimmer, full_mobility
+from ._model import FlickSwimmer, full_mobility, hydro_matrices
 
-__all__ = ["RigidSwimming", "rigid_swimmer", "RigidMotion", "rigid_trajectory"]
+__all__ = [
+    "RigidSwimming",
+    "rigid_swimmer",
+    "RigidMotion",
+    "rigid_trajectory",
+    "rigid_flagellum_swimmer",
+]
 
 EX = jnp.array([1.0, 0.0, 0.0])
 
@@ -134,3 +140,35 @@ def rigid_trajectory(model: FlickSwimmer, v, duration, n_steps: int = 64) -> Rig
     zs = _rigid_rk4(model, y, z0, jnp.asarray(h), int(n_steps))
     ts = h * jnp.arange(int(n_steps) + 1)
     return RigidMotion(ts, zs[:, :3], zs[:, 3:7], zs[:, 7])
+
+
+def rigid_flagellum_swimmer(model: FlickSwimmer, hook_model=None):
+    """The paper's rigid-flagellum swimmer (Eq 7; `jaxflick.swim.Swimmer`) built from the
+    coupled model's own discretization, the reference for `critical_kh` at that resolution.
+
+    R_c: the body points' resistance about the hook's base (the joint); R_f: the rigid
+    flagellum's, from the rod's centreline blobs and quadrature on the nodes from the hook's
+    end on (hook nodes left out), about the hook's end, in the reference shape's axes. As in
+    the paper, no body-flagellum interaction, and the hook's length and drag are neglected;
+    `stability.critical_kh` of this swimmer is the k_H* that the coupled onset k_H** is
+    compared with at the same hydrodynamic resolution. **Arguments:** `model`,
+    `hook_model` (`swim.LinearHook()` by default). **Returns:** `jaxflick.swim.Swimmer` with
+    the model's motor.
+    """
+    from ..swim import LinearHook, Swimmer
+
+    x = model.rod.x_ref
+    nh = model.n_hook
+    mob = model.coupling.mobility(x, None)[6 * nh :, 6 * nh :]
+    k = rigid_node_modes(x[nh:], x[nh])
+    # torque rows in units of N x eps, as in `rigid_swimmer` (the blocks are ~1e16 apart)
+    e = jnp.min(model.node_eps)
+    sc = jnp.tile(jnp.stack([1.0, 1.0, 1.0, e, e, e]), x.shape[0] - nh)
+    r_f = k.T @ (sc[:, None] * jnp.linalg.solve(sc[:, None] * mob * sc[None, :], sc[:, None] * k))
+    return Swimmer(
+        body_resistance=hydro_matrices(model, x).r_body,
+        flagellum_resistance=0.5 * (r_f + r_f.T),
+        tip=x[-1] - x[nh],
+        motor=model.motor,
+        hook_model=LinearHook() if hook_model is None else hook_model,
+    )
