@@ -18,6 +18,7 @@ import jaxflick  # noqa: F401  (float64)
 from jaxflick import flick as F
 from jaxflick.flick import _krylov as KR
 from jaxflick.flick import _return_map as RM
+from jaxflick.params import Motor
 
 SMALL = dict(n_hook=6, n_flagellum=6, n_body=60)
 #: hook stiffness of the orbit tests (leading multipliers a complex pair of modulus ~0.7 at
@@ -370,3 +371,32 @@ def test_section_hook_tangent_at_the_motor_angle_crossings():
     ys[:, 7] = -rate * ts
     with pytest.raises(ValueError, match="forward run"):
         F.section_hook_tangent(m, F.FlickSolution(ts, ys, 0, 0, 0.0))
+
+
+#: `flick.critical_kh`'s onset at the small resolution with the default map
+#: (benchmarks/results_flick_floquet_onset_small.md; about an hour to compute, not rerun here)
+KH_STAR_SMALL = 0.3841
+
+
+@pytest.mark.validation
+def test_direct_integration_brackets_the_onset():
+    """The onset k_H** at the small resolution checked without the return map: `simulate`
+    (adaptive ROS2 in time, rtol 1e-4) for 40 ms from a 2.9 deg tilt at k_H** -/+ 0.03, the
+    hook's end tangent at each section, the leading multiplier of that sequence
+    (`run_multiplier`, after 10 revolutions): it grows below k_H** and decays above it, and
+    the mode turns by the critical pair's angle (0.161 rad per revolution) within 0.02.
+    (At rtol 1e-5 over 60 ms the multipliers are within 7e-4 of `floquet`'s on both sides:
+    benchmarks/results_flick_onset_direct.md.)"""
+    model = F.flick_swimmer(**SMALL, motor=Motor(2000e-21))
+    ts = np.arange(0.0, 40e-3 + 5e-6, 1e-5)
+    fits = {}
+    for k in (KH_STAR_SMALL - 0.03, KH_STAR_SMALL + 0.03):
+        m = F.with_k_h(model, k)
+        sol = F.simulate(m, ts, tilt=0.05, rtol=1e-4, atol=1e-4, chunk=200)
+        times, d3 = F.section_hook_tangent(m, sol)
+        fits[k] = F.run_multiplier(times, d3[:, 1:], skip=10)
+        print(f"k_H {k:.4f}: |mu| {abs(fits[k].multiplier):.5f}, angle {fits[k].angle:.4f}")
+    below, above = fits[KH_STAR_SMALL - 0.03], fits[KH_STAR_SMALL + 0.03]
+    assert below.growth_rate > 0 > above.growth_rate
+    assert abs(below.angle - 0.161) < 0.02 and abs(above.angle - 0.161) < 0.02
+    assert below.residual < 1e-2 and above.residual < 1e-2
