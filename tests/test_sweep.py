@@ -408,8 +408,15 @@ def test_coupled_kh_star_sweep_calls_the_onset_search_per_geometry(tmp_path, mon
             raise RuntimeError("no convergence")
         return types.SimpleNamespace(k_h=model * 1e5, frequency=model * 1e7)
 
+    def fake_rigid_kh(swimmer):
+        return types.SimpleNamespace(k_h=swimmer * 2e5)
+
+    from jaxflick import stability
+
     monkeypatch.setattr(flick, "flick_swimmer", fake_swimmer)
     monkeypatch.setattr(flick, "critical_kh", fake_critical_kh)
+    monkeypatch.setattr(flick, "rigid_flagellum_swimmer", lambda model: model)
+    monkeypatch.setattr(stability, "critical_kh", fake_rigid_kh)
     lengths = [2.4e-6, 3.0e-6, 3.0e-6, 3.2e-6, 4.0e-6]  # one repeated geometry
     res = sw.sweep(
         "coupled_kh_star",
@@ -428,6 +435,8 @@ def test_coupled_kh_star_sweep_calls_the_onset_search_per_geometry(tmp_path, mon
         res.values["coupled_k_h_star"], [np.nan, 0.3, 0.3, 0.32, np.nan], rtol=1e-12
     )
     np.testing.assert_allclose(res.values["onset_frequency"], [np.nan, 30, 30, 32, np.nan])
+    # the rigid k_H* of each geometry (a failed row's outputs are all NaN)
+    np.testing.assert_allclose(res.values["rigid_k_h_star"], [np.nan, 0.6, 0.6, 0.64, np.nan])
     assert res.result.tolist() == [2, 0, 0, 0, 1]
     assert "bracket" in res.reason[4] and "converge" in res.reason[0]
     rows = _read_csv(tmp_path / "results.csv")

@@ -86,10 +86,11 @@ def register(subparsers):
     p.add_argument("--body-width", type=float, default=None, help="body width (um; Table I)")
     p.add_argument(
         "--resolution",
-        choices=("small", "quick", "default", "fine"),
+        choices=("small", "helix", "quick", "default", "fine"),
         default=None,
-        help="(hook, flagellum, body) points: small 6/6/60, quick 20/12/100, default 20/30/200, "
-        "fine 40/40/400 (default: default; with --floquet: small)",
+        help="(hook, flagellum, body) points: small 6/6/60 (its flagellum does not resolve "
+        "the helix), helix 6/30/100, quick 20/12/100, default 20/30/200, fine 40/40/400 "
+        "(default: default; with --floquet: small)",
     )
     p.add_argument("--movie", type=Path, default=None, help="write an animation (.gif/.mp4)")
     p.add_argument("--json", type=Path, default=None, help="write the time series as JSON")

@@ -17,9 +17,14 @@ from ._stiffness import ConstantStiffness, WindingStiffness
 __all__ = ["RESOLUTIONS", "RUN_MOTOR", "FlickRun", "run_flick"]
 
 #: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`; "small" is
-#: the Floquet analysis' test resolution (6 hook segments: too coarse for a flick's contact).
+#: the Floquet analysis' test resolution (6 hook segments: too coarse for a flick's contact;
+#: 6 flagellum segments, about 1.5 per helical turn, do not resolve the helix: its
+#: rigid-flagellum k_H* is 38% below the converged one); "helix" is the smallest that
+#: resolves the helix for the Floquet analysis (its rigid-flagellum k_H* within 0.7% of the
+#: "fine" one; benchmarks/results_flick_rigid_kh.md).
 RESOLUTIONS = {
     "small": (6, 6, 60),
+    "helix": (6, 30, 100),
     "quick": (20, 12, 100),
     "default": (20, 30, 200),
     "fine": (40, 40, 400),

@@ -163,8 +163,8 @@ def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, not
     **Arguments:** `spectra` list of dicts `k_h`, `multipliers` (complex array); `rho` dict
     `k_h` (n,), `rho` (n,); `mode` dict `k_h`, `centreline` (N+1, 3) m, `displacement` (N+1,
     3) complex m, `n_hook` (hook segments: the first n_hook + 1 nodes are the hook);
-    `k_star` (k_H** of this model), `rigid_k_star` (the rigid-flagellum k_H*, for reference);
-    `note` (resolution, map).
+    `k_star` (k_H** of this model), `rigid_k_star` (the rigid-flagellum k_H* of the same
+    hydrodynamic mesh, for reference); `note` (resolution, map).
     **Returns:** `Figure`.
     """
     fig = Figure(figsize=(9.0, 7.2), constrained_layout=True)
@@ -197,7 +197,11 @@ def fig_flick_floquet(spectra, rho, mode, *, k_star=None, rigid_k_star=None, not
         bx.axvline(k_star, color="C3", ls="--", lw=1, label=f"$k_H^{{**}}$ = {k_star:.3f}")
     if rigid_k_star is not None:
         bx.axvline(
-            rigid_k_star, color="0.4", ls=":", lw=1, label=f"rigid $k_H^*$ = {rigid_k_star:.3f}"
+            rigid_k_star,
+            color="0.4",
+            ls=":",
+            lw=1,
+            label=f"rigid $k_H^*$, same mesh = {rigid_k_star:.3f}",
         )
     bx.set_xlabel("$k_H$")
     bx.set_ylabel("max |$\\mu$|")

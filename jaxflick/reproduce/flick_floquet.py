@@ -8,8 +8,11 @@ At the small test resolution (hook 6, flagellum 6, body 60 points; constant moto
 192 map steps per revolution in full mode, 96 in quick mode; one resolution only (the
 change of k_H** to the next finer resolution is not computed by this stage). Writes
 fig_flick_floquet.png (multipliers on both sides of the onset, max|multiplier| against
-k_H, the critical mode) and compares k_H** with the rigid-flagellum k_H* of the `stability`
-stage's model (the Stokeslet swimmer with the linear hook fit), computed here again. An
+k_H, the critical mode) and compares k_H** with two rigid-flagellum k_H*: that of the
+paper's Eq 7 swimmer built from the coupled model's own discretization
+(`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
+flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
+one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
 opt-in stage in both modes (`--stages flick-floquet`): it takes about half an hour.
 """
 
@@ -37,6 +40,7 @@ def run(out: Path, quick: bool) -> dict:
         critical_kh,
         flick_swimmer,
         mode_shape,
+        rigid_flagellum_swimmer,
     )
     from ..plots import fig_flick_floquet
     from .stability import build_swimmer
@@ -57,6 +61,7 @@ def run(out: Path, quick: bool) -> dict:
     )
     rigid, _ = build_swimmer(quick=False)  # the stability stage's full-mode model
     k_rigid = float(stability.critical_kh(rigid).k_h)
+    k_same = float(stability.critical_kh(rigid_flagellum_swimmer(model)).k_h)
     k_star = float(crit.k_h)
     x, d = mode_shape(model, crit.analysis)
     below, above = (k_star * (1 - PROBE), k_star * (1 + PROBE))
@@ -73,7 +78,7 @@ def run(out: Path, quick: bool) -> dict:
         dict(k_h=np.asarray(crit.k_values), rho=np.asarray(crit.spectral_radii)),
         dict(k_h=k_star, centreline=x, displacement=d, n_hook=n_hook),
         k_star=k_star,
-        rigid_k_star=k_rigid,
+        rigid_k_star=k_same,
         note=note,
     )
     save_figure(fig, out / "fig_flick_floquet.png")
@@ -90,11 +95,15 @@ def run(out: Path, quick: bool) -> dict:
             "ours": k_star,
             "paper": KH_STAR,
             "note": "k_H** of the coupled model (flexible hook and flagellum, free body) at "
-            "the small test resolution vs the paper's rigid-flagellum k_H*; the change to the "
-            "next finer resolution is not computed",
+            "the small test resolution vs the paper's rigid-flagellum k_H*; read it against "
+            "rigid_kh_star_same_resolution (the paper's model at this resolution), not "
+            "against the paper's number; the change to the next finer resolution is not "
+            "computed",
         },
         "coupled_kh_star_resolution_change": None,
         "rigid_kh_star": k_rigid,
+        "rigid_kh_star_same_resolution": k_same,
+        "coupled_over_rigid_same_resolution": k_star / k_same,
         "critical_multiplier": [lead.real, lead.imag],
         "complex_pair": bool(crit.complex_pair),
         "frequency_hz": float(crit.frequency),

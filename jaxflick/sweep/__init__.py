@@ -11,8 +11,9 @@ the hook's EI and length, motor torque, swimming speed, ...). Quantities (`QUANT
   (`stokes.loads_at_speed` or the 1D model `rft.loads_at_speed`, paper §I.A);
 - `"end_angles"`: polar angles of the hook end tangent (`hook.end_angles`, Eq 3, Fig 2);
 - `"coupled_kh_star"`: onset k_H** of the coupled body + hook + flagellum swimmer
-  (`flick.critical_kh`, beyond the paper) and the turning rate of its growing mode, one
-  onset search per distinct geometry in `prepare` (long: use `chunk_size=1`).
+  (`flick.critical_kh`, beyond the paper), the turning rate of its growing mode and the
+  rigid-flagellum k_H* of the same discretization, one onset search per distinct geometry
+  in `prepare` (long: use `chunk_size=1`).
 
 A new quantity is added with
 `register(Quantity(...))`: a host-side `prepare` (per-point inputs, e.g. resistance matrices,

@@ -64,6 +64,7 @@ OUTPUTS: dict[str, Unit] = {
     "k_h_star": _NONE,
     "coupled_k_h_star": _NONE,
     "onset_frequency": Unit("Hz", "Hz", 1.0),
+    "rigid_k_h_star": _NONE,
     "unstable": _NONE,
     "F_x": Unit("N", "pN", 1e-12),
     "M_x": Unit("N_m", "pN_nm", 1e-21),

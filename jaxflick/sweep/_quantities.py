@@ -480,8 +480,10 @@ _COUPLED_REASONS = (
 
 def _prep_coupled_kh_star(rows, options):
     """`flick.critical_kh` once per distinct geometry of this process's rows, on the host
-    (each is several Floquet analyses of the coupled swimmer, long: see the quantity)."""
-    from .. import flick
+    (each is several Floquet analyses of the coupled swimmer, long: see the quantity), and
+    the rigid-flagellum k_H* of the same model's discretization
+    (`flick.rigid_flagellum_swimmer`)."""
+    from .. import flick, stability
 
     res = options["resolution"]
     if res not in flick.RESOLUTIONS:
@@ -493,7 +495,7 @@ def _prep_coupled_kh_star(rows, options):
     if options["k_range"] is not None:
         kw["k_range"] = tuple(options["k_range"])
     uniq, inv = _unique_rows(rows, _GEOMETRY)
-    found = []  # (k_H**, onset frequency, result code) per distinct geometry
+    found = []  # (k_H**, onset frequency, rigid k_H*, result code) per distinct geometry
     for u in uniq:
         g = dict(zip(_GEOMETRY, (float(x) for x in u)))
         model = flick.flick_swimmer(
@@ -503,26 +505,28 @@ def _prep_coupled_kh_star(rows, options):
             n_flagellum=n_flag,
             n_body=n_body,
         )
+        k_rigid = float(stability.critical_kh(flick.rigid_flagellum_swimmer(model)).k_h)
         try:
             r = flick.critical_kh(model, **kw)
-            found.append((float(r.k_h), float(r.frequency), 0))
+            found.append((float(r.k_h), float(r.frequency), k_rigid, 0))
         except flick.OnsetNotBracketedError:
-            found.append((np.nan, np.nan, 1))
+            found.append((np.nan, np.nan, k_rigid, 1))
         except RuntimeError:
-            found.append((np.nan, np.nan, 2))
-    k, freq, code = (np.asarray(c) for c in zip(*found))
+            found.append((np.nan, np.nan, k_rigid, 2))
+    k, freq, k_rigid, code = (np.asarray(c) for c in zip(*found))
     inv = inv.ravel()
     return {
         "coupled_k_h_star": k[inv],
         "onset_frequency": freq[inv],
+        "rigid_k_h_star": k_rigid[inv],
         "code": code.astype(np.int32)[inv],
     }
 
 
 def _compute_coupled_kh_star(inp, options):
     del options
-    out = {"coupled_k_h_star": inp["coupled_k_h_star"], "onset_frequency": inp["onset_frequency"]}
-    return out, inp["code"]
+    names = ("coupled_k_h_star", "onset_frequency", "rigid_k_h_star")
+    return {n: inp[n] for n in names}, inp["code"]
 
 
 register(
@@ -532,10 +536,13 @@ register(
         "(flick.critical_kh: Floquet multipliers of the forward run's periodic orbit, beyond "
         "the paper; the typical motor torque held constant, params.Motor()), with "
         "onset_frequency (Hz) the rate at which the growing mode turns relative to the "
-        "orbit. Long: about an hour per geometry at the 'small' resolution on 2 cores; use "
+        "orbit, and rigid_k_h_star, the paper's rigid-flagellum k_H* of the same "
+        "discretization (flick.rigid_flagellum_swimmer), to read k_H** against: the 'small' "
+        "resolution's 6 flagellum segments do not resolve the helix ('helix' does). Long: "
+        "15-80 min per geometry at 'small', about an hour at 'helix', on 2 cores; use "
         "chunk_size 1 so that every finished point is kept",
         parameters=_GEOMETRY,
-        outputs=("coupled_k_h_star", "onset_frequency"),
+        outputs=("coupled_k_h_star", "onset_frequency", "rigid_k_h_star"),
         options={
             "resolution": "small",
             "k_range": None,
