@@ -109,6 +109,9 @@ def report(_args):
             f" | {mu.real:.5f} {mu.imag:+.5f}i | {r['below']:.4f} / {r['above']:.4f} | "
             f"{r['analyses']} | {r['wall'] / 60:.0f} |"
         )
+    notes = [f"- {tag}: {r['source']}" for tag, r in store.items() if r.get("source")]
+    if notes:
+        lines += ["", "Rows not written by `case`:", "", *notes]
     (HERE / "results_flick_onset_trace.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -4,16 +4,18 @@ body + hook + flagellum model by Floquet analysis of the forward run.
 `flick.critical_kh`: the relative periodic orbit of the forward run (Newton-Krylov on the
 once-per-revolution return map), its leading Floquet multipliers (Arnoldi) and the k_H**
 where the leading pair leaves the unit circle (Illinois iteration on max|multiplier| - 1).
-At the small test resolution (hook 6, flagellum 6, body 60 points; constant motor torque):
-192 map steps per revolution in full mode, 96 in quick mode; one resolution only (the
-change of k_H** to the next finer resolution is not computed by this stage). Writes
+Full mode: the "helix" resolution (hook 6, flagellum 30, body 100 points: the smallest whose
+flagellum resolves the helix), 192 map steps per revolution; quick mode: the small test
+resolution (flagellum 6 segments, not a helix) with 96 steps. Constant motor torque. One
+resolution per mode (the change of k_H** to finer resolutions is estimated apart, by single
+analyses: benchmarks/flick_floquet_resolution.py). Writes
 fig_flick_floquet.png (multipliers on both sides of the onset, max|multiplier| against
 k_H, the critical mode) and compares k_H** with two rigid-flagellum k_H*: that of the
 paper's Eq 7 swimmer built from the coupled model's own discretization
 (`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
 flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
 one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
-opt-in stage in both modes (`--stages flick-floquet`): it takes about half an hour.
+opt-in stage in both modes (`--stages flick-floquet`): 30-40 min in full mode on 2 cores.
 """
 
 from __future__ import annotations
@@ -25,8 +27,9 @@ import numpy as np
 from .._io import save_figure
 from ._paper import KH_STAR
 
-RESOLUTION = "small"
-K_RANGE = (0.35, 0.45)  # soft end unstable, stiff end stable at both maps below
+RESOLUTION = {False: "helix", True: "small"}
+#: soft end unstable, stiff end stable (benchmarks/results_flick_onset_trace.md)
+K_RANGE = {False: (0.62, 0.75), True: (0.35, 0.45)}
 K_TOL = {False: 1e-4, True: 1e-3}
 PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
 
@@ -46,13 +49,13 @@ def run(out: Path, quick: bool) -> dict:
     from .stability import build_swimmer
 
     out = Path(out)
-    n_hook, n_flag, n_body = RESOLUTIONS[RESOLUTION]
+    n_hook, n_flag, n_body = RESOLUTIONS[RESOLUTION[quick]]
     model = flick_swimmer(n_hook=n_hook, n_flagellum=n_flag, n_body=n_body)
     # full mode: the default map; quick mode: half its steps per piece
     n_steps, pieces = (DEFAULT_STEPS // 2 if quick else DEFAULT_STEPS), DEFAULT_PIECES
     crit = critical_kh(
         model,
-        k_range=K_RANGE,
+        k_range=K_RANGE[quick],
         probe=PROBE,
         n_steps=n_steps,
         pieces=pieces,
@@ -94,11 +97,10 @@ def run(out: Path, quick: bool) -> dict:
         "coupled_kh_star": {
             "ours": k_star,
             "paper": KH_STAR,
-            "note": "k_H** of the coupled model (flexible hook and flagellum, free body) at "
-            "the small test resolution vs the paper's rigid-flagellum k_H*; read it against "
-            "rigid_kh_star_same_resolution (the paper's model at this resolution), not "
-            "against the paper's number; the change to the next finer resolution is not "
-            "computed",
+            "note": f"k_H** of the coupled model (flexible hook and flagellum, free body) at "
+            f"the {RESOLUTION[quick]!r} resolution vs the paper's rigid-flagellum k_H*; read "
+            "it against rigid_kh_star_same_resolution (the paper's model at this "
+            "resolution); the change to finer resolutions is not computed by this stage",
         },
         "coupled_kh_star_resolution_change": None,
         "rigid_kh_star": k_rigid,
