@@ -51,6 +51,7 @@ def _check_06(nb, text):
 
 def _check_07(nb, text):
     assert "rigid limit" in text and "balance residual" in text and "pN nm" in text
+    assert "rigid k_H* of the same discretization" in text
 
 
 CHECKS = {
