@@ -1,6 +1,6 @@
 """The rigid-flagellum k_H* at the coupled model's own hydrodynamic resolutions (jaxflick.flick).
 
-    python benchmarks/flick_rigid_kh.py
+    python benchmarks/flick_rigid_kh.py [--quick: the same run, 2-3 min]
 
 For each `flick.RESOLUTIONS` entry, `flick.rigid_flagellum_swimmer` (the paper's Eq 7 swimmer
 from the coupled model's body points and flagellum centreline blobs, no body-flagellum
@@ -13,6 +13,7 @@ Writes results_flick_rigid_kh.md.
 
 from __future__ import annotations
 
+import argparse
 import os
 import time
 from pathlib import Path
@@ -28,6 +29,9 @@ HERE = Path(__file__).resolve().parent
 
 
 def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="accepted for run_all.sh; the same run")
+    ap.parse_args()
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
     tube = swim.Swimmer.from_params(jf.CellBody(), jf.Flagellum(), jf.Fluid())

@@ -3,7 +3,7 @@
 # results_<area>.md tables each script writes. Usage: bash benchmarks/run_all.sh [--quick]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-for b in hook stokes swim rod flick flick_floquet sweep fit_recovery compilation; do
+for b in hook stokes swim rod flick flick_floquet flick_rigid_kh sweep fit_recovery compilation; do
   echo "== benchmarks/$b.py $*"
   python "benchmarks/$b.py" "$@"
 done
@@ -15,4 +15,6 @@ if python -c "import elastica" 2>/dev/null; then
   python benchmarks/peers_resolution.py "$@"
 fi
 # the helix study runs by stages (long): python benchmarks/helix.py study|pitch|swimmer|body|report
+# the coupled onset studies (long, an onset search each): flick_onset_trace.py case|report,
+# flick_onset_direct.py, flick_floquet_resolution.py (commands in their results files)
 python benchmarks/collect.py
