@@ -41,12 +41,16 @@ def main():
     for name, (nh, nf, nb) in F.RESOLUTIONS.items():
         m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
         sw = F.rigid_flagellum_swimmer(m)
-        k_ours = float(stability.critical_kh(sw).k_h)
+        crit = stability.critical_kh(sw)
+        k_ours = float(crit.k_h)
+        mu = complex(crit.multipliers[0])
+        period = float(stability.floquet(sw, crit.k_h).period)
+        turn = (abs(np.angle(mu)), abs(np.angle(mu)) / (2 * np.pi * period))
         sw_t = F.rigid_flagellum_swimmer(m, swim.LinearHook(coefficients="tangent"))
         k_tan = float(stability.critical_kh(sw_t).k_h)
         rf = np.asarray(sw.flagellum_resistance)
         rc = np.asarray(sw.body_resistance)
-        rows.append((name, nh, nf, nb, k_ours, k_tan, rf, rc))
+        rows.append((name, nh, nf, nb, k_ours, k_tan, rf, rc, turn))
         print(name, k_ours, k_tan, flush=True)
     rf_t, rc_t = np.asarray(tube.flagellum_resistance), np.asarray(tube.body_resistance)
     lines = [
@@ -64,23 +68,28 @@ def main():
         "R_f[0,3] (the thrust coupling), A22 = R_f[3,3], and the body's R_c[0,0].",
         "",
         "| resolution (hook/flagellum/body) | k_H* (our linear hook) | vs surface | k_H* "
-        "(tangent hook) | A11 (N s/m) | A12 (N s) | A22 (N m s) | R_c[0,0] (N s/m) |",
-        "|---|---|---|---|---|---|---|---|",
+        "(tangent hook) | critical pair at k_H*: rad per revolution, Hz | A11 (N s/m) | "
+        "A12 (N s) | A22 (N m s) | R_c[0,0] (N s/m) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, nh, nf, nb, k, kt, rf, rc in rows:
+    for name, nh, nf, nb, k, kt, rf, rc, (ang, hz) in rows:
         lines.append(
             f"| {name} ({nh}/{nf}/{nb}) | {k:.4f} | {100 * (k / k_tube - 1):+.1f}% | {kt:.4f} | "
-            f"{rf[0, 0]:.4e} | {rf[0, 3]:.4e} | {rf[3, 3]:.4e} | {rc[0, 0]:.4e} |"
+            f"{ang:.4f}, {hz:.1f} | {rf[0, 0]:.4e} | {rf[0, 3]:.4e} | {rf[3, 3]:.4e} | "
+            f"{rc[0, 0]:.4e} |"
         )
     lines.append(
-        f"| surface Stokeslets (stability stage) | {k_tube:.4f} | | | {rf_t[0, 0]:.4e} | "
+        f"| surface Stokeslets (stability stage) | {k_tube:.4f} | | | | {rf_t[0, 0]:.4e} | "
         f"{a12_tube:.4e} | {rf_t[3, 3]:.4e} | {rc_t[0, 0]:.4e} |"
     )
     lines += [
         "",
         "The coarse resolutions' k_H* is low because their flagellum's thrust coupling A12 is: "
         "a coupled onset k_H** at one resolution is to be read against this column at the "
-        "same resolution, not against the converged k_H*.",
+        "same resolution, not against the converged k_H*. The critical pair's turn per "
+        "revolution at k_H* is the rigid model's precession at its onset (2 pi / angle "
+        "revolutions per precession period; Hz: relative to the orbit, over the map's period "
+        "there), to compare with the coupled model's critical pair at k_H**.",
     ]
     (HERE / "results_flick_rigid_kh.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
