@@ -86,11 +86,12 @@ def critical_kh(
 ) -> CriticalResult:
     """Critical hook stiffness k_H** of the coupled swimmer (module doc).
 
-    The search is tested on a stand-in analysis with a known root; the multipliers of the
+    The search is tested on a stand-in analysis with a known root and its result by direct
+    integration (`run_multiplier` of `simulate` runs on both sides); the multipliers of the
     fixed-step map change with `n_steps`, `pieces` and `richardson` (at the small resolution
-    they converge only near 200 steps per revolution, the default), and k_H** has been
-    computed at the small resolution only (benchmarks/results_flick_floquet*.md): check its
-    convergence before trusting a k_H** at another resolution.
+    they converge only near 200 steps per revolution, the default). k_H** has been computed
+    at the "small" and "helix" resolutions (benchmarks/results_flick_onset_trace.md); read
+    it against the rigid k_H* of the same discretization (`rigid_flagellum_swimmer`).
 
     The root of g(k_H) = max|multiplier|(k_H) - 1 of `floquet`, inside `k_range` (the soft
     end unstable, g > 0, and the stiff end stable, g < 0), by the Illinois iteration (false
