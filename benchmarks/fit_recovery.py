@@ -88,7 +88,7 @@ def main():
     lines += [
         "",
         f"Pool k_H* (48 bodies, one vmapped batch, cached after the first run): {t_pool:.0f} s. "
-        f"Nominal coverage 0.68 and 0.95; the issue's bar is within 10 points. Figure: "
+        f"Nominal coverage 0.68 and 0.95; the bar is within 10 points. Figure: "
         f"`{args.fig.name}` (estimates with 95 % intervals against the truth; coverage bars).",
     ]
     args.out.write_text("\n".join(lines) + "\n")

@@ -8,7 +8,7 @@
    compile time reported separately; the two results agree to round-off (checked).
 2. Time integration: wall time per simulated millisecond at the default resolution
    (hook 20, flagellum 30, body 200 points) for k_H = 1 (stable run), compile time (first
-   call over a tiny window) separately; the 50 ms projection against the issue's aim (30
+   call over a tiny window) separately; the 50 ms projection against the aim (30
    minutes on 2 cores) and the peak memory (ru_maxrss) against 24 GB.
 3. Profile of one step (`--profile`): each jitted piece of a ROS2 step of
    `flick.simulate` timed separately on the same state (block_until_ready, median of

@@ -82,7 +82,7 @@ def helix_tube(flagellum, n_rings, n_per_ring, *, handedness=None, max_spacing_r
 
     **Arguments:** `flagellum`, `n_rings` (>= 2), `n_per_ring` (>= 3), `handedness` (see
     `helix_centreline`), `max_spacing_ratio` (largest allowed spacing / filament radius; the
-    issue's resolution rule is 1: a coarser surface does not resolve the filament).
+    resolution rule is 1: a coarser surface does not resolve the filament).
 
     **Returns:** `(points, weights, spacing)`: points (n_rings * n_per_ring, 3) in m, area
     weights (n_rings * n_per_ring,) in m^2 (2 pi r ds / n_per_ring, half at the end rings), and

@@ -111,7 +111,7 @@ def test_centreline_flagellum_matches_surface_stokeslets():
 
 
 @pytest.mark.validation
-def test_rigid_swimmer_matches_hydrodynamics_issue(model):
+def test_rigid_swimmer_matches_the_hydrodynamics(model):
     """Rigid hook + flagellum: our coupled mobility vs `stokes.free_swimmer` (surface
     Stokeslets on body and flagellum) at the same motor torque: speed within 3%, motor rate
     within 6% (measured: -1.1% and -1.6%; the centreline flagellum is 1.5% more resistant

@@ -37,7 +37,7 @@ A = float(FL.filament_radius)
 # d(W, Theta)/dt = -M K (W, Theta): two rates, a slow bending one and a fast shear one.
 # Shear-stiff limit (GA -> inf, Theta = i k_t W with k_t = 2 tan(k ds / 2) / ds) the slow rate is
 #     EI k_d^2 k_t^2 / zeta_eff,  zeta_eff = e^H M^{-1} e,  e = (1, i k_t),  k_d = 2 sin(k ds/2)/ds,
-# which for ds -> 0 and k eps -> 0 is Euler-Bernoulli's EI k^4 / zeta_perp(k) (the issue's
+# which for ds -> 0 and k eps -> 0 is Euler-Bernoulli's EI k^4 / zeta_perp(k) (the textbook
 # statement). With Table I's GA, though, the shear length sqrt(EI / GA) = 112 nm is not small
 # against 1/k (160 nm at a 1 um wavelength): the rod is a Timoshenko beam, whose slow rate is
 # lowered by ~1 / (1 + EI k^2 / GA) = 0.67. That, not a bug, is the 0.70x seen before.
@@ -96,7 +96,7 @@ def _rates(m, kmat):
 
 
 def _euler_bernoulli(k, ei, eps, mu):
-    """The issue's EI k^4 / zeta_perp(k) (continuous line, no shear, no frame rotation)."""
+    """Euler-Bernoulli's EI k^4 / zeta_perp(k) (continuous line, no shear, no frame rotation)."""
     return ei * k**4 / R.centreline_zeta_perp(k, eps, mu)
 
 

@@ -1,4 +1,4 @@
-"""Sensitivities of k_H* through the regularized-Stokeslet resistance assembly (issue 4).
+"""Sensitivities of k_H* through the regularized-Stokeslet resistance assembly.
 
 `stability.kh_sensitivities_stokeslet` = forward-mode autodiff through the Stokeslet mesh,
 assembly and LU solve (`stability.stokeslet_resistances`) + the implicit derivative of the
@@ -87,7 +87,7 @@ def test_kh_sensitivities_stokeslet_vs_fd():
     round-off ~ (Newton tolerance 1e-10 on k* and fixed-point tolerance 1e-12) / h ~ 1e-7;
     the implicit derivative is exact up to those inner tolerances. Observed (printed):
     3e-7 (body_length), 1e-5 (pitch: its sensitivity is small, -0.019, so the FD truncation
-    error ~2e-7 is relatively larger); 1e-3 is the issue's tolerance.
+    error ~2e-7 is relatively larger); 1e-3 is the required tolerance.
     """
     t0 = time.perf_counter()
     k_star, sens = st.kh_sensitivities_stokeslet(**RESOLUTION)

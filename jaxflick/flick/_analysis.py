@@ -132,8 +132,8 @@ def motor_rate(model: FlickSwimmer, sol: FlickSolution):
 
 
 def flick_event(ts, flagellum_angle, reorientation, threshold: float = 60.0):
-    """First time (s) the flagellum deflection reaches `threshold` degrees (the issue's flick
-    criterion) and the body's reorientation (deg) then; (nan, nan) when it never does."""
+    """First time (s) the flagellum deflection reaches `threshold` degrees (the flick
+    criterion used here) and the body's reorientation (deg) then; (nan, nan) when it never does."""
     hit = np.flatnonzero(np.asarray(flagellum_angle) >= threshold)
     if hit.size == 0:
         return float("nan"), float("nan")
