@@ -400,3 +400,38 @@ def test_direct_integration_brackets_the_onset():
     assert below.growth_rate > 0 > above.growth_rate
     assert abs(below.angle - 0.161) < 0.02 and abs(above.angle - 0.161) < 0.02
     assert below.residual < 1e-2 and above.residual < 1e-2
+
+
+@pytest.mark.validation
+def test_stiff_flagellum_without_interaction_meets_the_rigid_kh_star():
+    """The coupled model's stiff limit: flagellum 100x stiffer (EI, GJ), no body-rod
+    interaction, hook 12 segments (flagellum 6, body 60) is the paper's rigid-flagellum
+    model of the same discretization (`rigid_flagellum_swimmer`) but for the hook, a
+    Kirchhoff rod of length L_H instead of a linear hook at a point. At that model's k_H*
+    the coupled orbit's leading multiplier is on the unit circle to 2e-3 (its slope there is
+    ~0.39 per unit k_H, so k_H** within ~0.5% of k_H*; the whole search gives +0.1%:
+    benchmarks/results_flick_onset_trace.md), and it is the same kind of crossing (a complex
+    pair turning as the rigid model's within 0.02 rad per revolution)."""
+    from jaxflick import stability
+    from jaxflick.params import Flagellum
+
+    fl0 = Flagellum()
+    stiff = Flagellum(EI=100 * fl0.EI, GJ=100 * fl0.GJ, EA=fl0.EA, GA=fl0.GA)
+    m = F.flick_swimmer(
+        flagellum=stiff,
+        motor=Motor(2000e-21),
+        n_hook=12,
+        n_flagellum=6,
+        n_body=60,
+        interaction=False,
+    )
+    rigid = stability.critical_kh(F.rigid_flagellum_swimmer(m))
+    fl = F.floquet(F.with_k_h(m, float(rigid.k_h)))
+    rho = float(fl.spectral_radius)
+    turn = abs(np.angle(complex(rigid.multipliers[0])))
+    print(
+        f"rigid k_H* {float(rigid.k_h):.4f}: coupled max|mu| {rho:.5f}, angle {float(fl.angle):.4f}"
+        f" vs {turn:.4f}"
+    )
+    assert abs(rho - 1.0) < 2e-3
+    assert abs(float(fl.angle) - turn) < 0.02
