@@ -16,6 +16,7 @@ import jax.numpy as jnp
 
 from .._validate import check_range
 from ..geometry import qaxisangle, qdot_from_omega, qnormalize, qrotate
+from ..rod import rigid_resistance
 from ..stokes import rigid_modes, rigid_node_modes
 from ._dynamics import unpack
 from ._model import FlickSwimmer, full_mobility, hydro_matrices
@@ -159,12 +160,7 @@ def rigid_flagellum_swimmer(model: FlickSwimmer, hook_model=None):
 
     x = model.rod.x_ref
     nh = model.n_hook
-    mob = model.coupling.mobility(x, None)[6 * nh :, 6 * nh :]
-    k = rigid_node_modes(x[nh:], x[nh])
-    # torque rows in units of N x eps, as in `rigid_swimmer` (the blocks are ~1e16 apart)
-    e = jnp.min(model.node_eps)
-    sc = jnp.tile(jnp.stack([1.0, 1.0, 1.0, e, e, e]), x.shape[0] - nh)
-    r_f = k.T @ (sc[:, None] * jnp.linalg.solve(sc[:, None] * mob * sc[None, :], sc[:, None] * k))
+    r_f = rigid_resistance(model.coupling, x, None, x[nh], nodes=slice(nh, None))
     return Swimmer(
         body_resistance=hydro_matrices(model, x).r_body,
         flagellum_resistance=0.5 * (r_f + r_f.T),

@@ -376,8 +376,14 @@ def total_load(x, g, m, origin):
     return jnp.sum(g, 0), jnp.sum(m + jnp.cross(x - origin, g), 0)
 
 
-def rigid_resistance(coupling: AbstractCoupling, x, q, origin):
-    """6 x 6 resistance of the rigid node set about `origin`: [F; T] = R [U; W] (on fluid)."""
+def rigid_resistance(coupling: AbstractCoupling, x, q, origin, nodes: slice = slice(None)):
+    """6 x 6 resistance of the rigid node set about `origin`: [F; T] = R [U; W] (on fluid).
+
+    `nodes` (a slice of the N+1 nodes, default all): only these carry loads and move
+    rigidly; the others are left out of the fluid (their rows and columns of the mobility).
+    """
     mob = coupling.mobility(x, q)
-    kv = rigid_node_modes(x, origin)
-    return kv.T @ jnp.linalg.solve(mob, kv)
+    sel = np.arange(x.shape[0])[nodes]
+    idx = (6 * sel[:, None] + np.arange(6)[None, :]).reshape(-1)
+    kv = rigid_node_modes(x[sel], origin)
+    return kv.T @ jnp.linalg.solve(mob[idx][:, idx], kv)
