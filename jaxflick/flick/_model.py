@@ -294,8 +294,9 @@ def contact_forces(model: FlickSwimmer, x):
 def rod_body_mobility(model: FlickSwimmer, x):
     """A_rb (6n, 3 n_b): [u; w] at the rod nodes x (N+1, 3) from the body point forces
     (zero when the model has no body-rod `interaction`)."""
-    a_rb = model.coupling.point_mobility(x, model.body_points, model.body_eps)
-    return a_rb if model.interaction else jnp.zeros_like(a_rb)
+    if not model.interaction:
+        return jnp.zeros((6 * x.shape[0], 3 * model.body_points.shape[0]), dtype=x.dtype)
+    return model.coupling.point_mobility(x, model.body_points, model.body_eps)
 
 
 def load_map(x):
