@@ -48,6 +48,7 @@ A point whose computation fails (no crossing of the unit circle, no convergence,
 non-finite result) gets NaN outputs, `status = failed` and the reason; the others are kept.
 """
 
+from . import _coupled  # noqa: F401  (registers the "coupled_kh_star" quantity)
 from ._engine import SweepResult as SweepResult
 from ._engine import initialize_distributed as initialize_distributed
 from ._engine import sweep as sweep
