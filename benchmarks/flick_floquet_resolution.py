@@ -2,6 +2,8 @@
 
     python benchmarks/flick_floquet_resolution.py --k-h K --slope S
         --resolution NH NF NB [--resolution NH NF NB ...] [--tag NAME]
+    python benchmarks/flick_floquet_resolution.py --search LO HI [--k-tol T]
+        --resolution NH NF NB [--resolution NH NF NB ...] [--tag NAME]
 
 At one k_H (the onset k_H** found at the first resolution), `flick.floquet` (default map) of
 the coupled swimmer (Table I, constant motor torque 2000 pN nm) at each resolution: the
@@ -9,6 +11,10 @@ leading multiplier there, and the onset's shift estimated to first order from it
 dk = (max|mu| - 1) / S, with S = -d max|mu| / d k_H at the onset (from the onset search's
 analyses on both sides of it). With the rigid-flagellum k_H* of each resolution
 (`flick.rigid_flagellum_swimmer`). Writes results_flick_floquet_resolution[_TAG].md and .json.
+
+With `--search LO HI`: the whole onset search (`flick.critical_kh` in (LO, HI), no side
+analyses) at each resolution instead, k_H** itself rather than a first-order estimate.
+Writes results_flick_floquet_onset[_TAG].md and .json (the .json after every resolution).
 """
 
 from __future__ import annotations
@@ -31,11 +37,17 @@ HERE = Path(__file__).resolve().parent
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--k-h", type=float, required=True)
-    ap.add_argument("--slope", type=float, required=True)
+    ap.add_argument("--k-h", type=float)
+    ap.add_argument("--slope", type=float)
+    ap.add_argument("--search", type=float, nargs=2, default=None, help="k_range of a search")
+    ap.add_argument("--k-tol", type=float, default=1e-3, help="with --search: relative k_tol")
     ap.add_argument("--resolution", type=int, nargs=3, action="append", required=True)
     ap.add_argument("--tag", default="")
     args = ap.parse_args()
+    if args.search is not None:
+        return main_search(args)
+    if args.k_h is None or args.slope is None:
+        ap.error("--k-h and --slope are needed without --search")
     load = os.getloadavg()[0]
     rows = []
     for nh, nf, nb in args.resolution:
@@ -85,6 +97,67 @@ def main():
     (HERE / f"results_flick_floquet_resolution{tag}.json").write_text(
         json.dumps(dict(k_h=args.k_h, slope=args.slope, rows=rows), indent=1)
     )
+    print("\n".join(lines))
+
+
+def main_search(args):
+    load = os.getloadavg()[0]
+    tag = f"_{args.tag}" if args.tag else ""
+    rows = []
+    for nh, nf, nb in args.resolution:
+        m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
+        k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+        t0 = time.perf_counter()
+        r = F.critical_kh(
+            m, k_range=tuple(args.search), k_tol=args.k_tol, probe=None, progress=True
+        )
+        lead = complex(np.asarray(r.multipliers)[0])
+        rows.append(
+            dict(
+                resolution=[nh, nf, nb],
+                k_h=float(r.k_h),
+                bracket=[float(x) for x in np.asarray(r.bracket)],
+                multiplier=[lead.real, lead.imag],
+                residual=float(r.residual),
+                angle=float(r.angle),
+                frequency=float(r.frequency),
+                period=float(r.period),
+                analyses=int(r.analyses),
+                jvps=int(r.jvps),
+                k_values=[float(x) for x in np.asarray(r.k_values)],
+                spectral_radii=[float(x) for x in np.asarray(r.spectral_radii)],
+                rigid_k_h=k_rigid,
+                wall=time.perf_counter() - t0,
+            )
+        )
+        print(json.dumps(rows[-1]), flush=True)
+        (HERE / f"results_flick_floquet_onset{tag}.json").write_text(
+            json.dumps(dict(k_range=args.search, k_tol=args.k_tol, rows=rows), indent=1)
+        )
+    res_args = " ".join(f"--resolution {a} {b} {c}" for a, b, c in args.resolution)
+    lines = [
+        "# The coupled onset k_H** by whole onset searches at several resolutions",
+        "",
+        f"`python benchmarks/flick_floquet_resolution.py --search {args.search[0]} "
+        f"{args.search[1]} --k-tol {args.k_tol} {res_args}`, 2 shared CPU cores, load average "
+        f"{load:.1f} at the start. `flick.critical_kh` (default map, 192 steps per revolution; "
+        "no side analyses) at each resolution; rigid k_H*: `flick.rigid_flagellum_swimmer` of "
+        "the same resolution.",
+        "",
+        "| resolution (hook/flagellum/body) | k_H** | bracket | leading multiplier | rad per "
+        "revolution | Hz | rigid k_H* | k_H** / rigid k_H* - 1 | analyses (JVPs) | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        mu = complex(*r["multiplier"])
+        lines.append(
+            f"| {'/'.join(map(str, r['resolution']))} | {r['k_h']:.4f} | "
+            f"{r['bracket'][0]:.4f}-{r['bracket'][1]:.4f} | {mu.real:.5f} {mu.imag:+.5f}i | "
+            f"{r['angle']:.4f} | {r['frequency']:.1f} | {r['rigid_k_h']:.4f} | "
+            f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['analyses']} ({r['jvps']}) | "
+            f"{r['wall'] / 60:.0f} |"
+        )
+    (HERE / f"results_flick_floquet_onset{tag}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 

@@ -280,6 +280,10 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
     assert np.all(np.diff(ks) > 0) and ks.size == int(r.analyses)
     np.testing.assert_allclose(np.asarray(r.spectral_radii), [rho(x) for x in ks], rtol=1e-9)
     assert int(r.iterations) <= 8  # Illinois: superlinear
+    bare = F.critical_kh(model, k_range=(0.35, 0.45), k_tol=1e-7, probe=None)
+    assert float(bare.k_h) == k and int(bare.analyses) == int(r.analyses) - 2
+    assert np.all(np.isnan(np.asarray(bare.multipliers_below)))
+    assert np.all(np.isnan(np.asarray(bare.multipliers_above)))
     with pytest.raises(ValueError, match="does not bracket"):
         F.critical_kh(model, k_range=(0.40, 0.45))
 

@@ -430,7 +430,7 @@ def test_coupled_kh_star_sweep_calls_the_onset_search_per_geometry(tmp_path, mon
     assert sorted({b[0] for b in built}) == [2.4e-6, 3.0e-6, 3.2e-6, 4.0e-6]
     assert len(built) == 4 and all(b[2:] == (n_hook, n_flag, n_body) for b in built)
     assert all(b[1] == Flagellum().pitch for b in built)  # Table I where not given
-    assert all(kw == {"k_range": (0.3, 0.5), "n_steps": 12} for _, kw in searched)
+    assert all(kw == {"k_range": (0.3, 0.5), "n_steps": 12, "probe": None} for _, kw in searched)
     np.testing.assert_allclose(
         res.values["coupled_k_h_star"], [np.nan, 0.3, 0.3, 0.32, np.nan], rtol=1e-12
     )
@@ -444,3 +444,21 @@ def test_coupled_kh_star_sweep_calls_the_onset_search_per_geometry(tmp_path, mon
     assert rows[3]["onset_frequency_Hz"] and rows[4]["status"] == "failed"
     with pytest.raises(ValueError, match="resolution"):
         sw.sweep("coupled_kh_star", {"body_length": [3e-6]}, options={"resolution": "x"})
+    # a bracket relative to each geometry's rigid k_H*
+    searched.clear()
+    res = sw.sweep(
+        "coupled_kh_star",
+        {"body_length": [3.0e-6, 3.2e-6]},
+        options={"k_range_rigid": [1.1, 1.4]},
+        progress=False,
+    )
+    assert [kw["k_range"] for _, kw in searched] == [
+        pytest.approx((0.66, 0.84)),
+        pytest.approx((1.1 * 0.64, 1.4 * 0.64)),
+    ]
+    for bad in (
+        {"k_range_rigid": [1.4, 1.1]},
+        {"k_range_rigid": [1.1, 1.4], "k_range": [0.3, 0.5]},
+    ):
+        with pytest.raises(ValueError, match="k_range"):
+            sw.sweep("coupled_kh_star", {"body_length": [3e-6]}, options=bad, progress=False)

@@ -35,16 +35,17 @@ def with_k_h(model: FlickSwimmer, k_h: float) -> FlickSwimmer:
 class CriticalResult(eqx.Module):
     """k_H** of the coupled swimmer, where max|multiplier| of its orbit crosses 1.
 
-    **Attributes:** `k_h` (k_H**); `iterations` (Illinois steps after the bracket's two ends);
-    `bracket` (2,) the last interval holding the root; `multipliers` (k,) complex at k_h,
-    `multipliers_below` / `multipliers_above` (k,) at k_h (1 -+ `probe`); `angle` (rad per
-    revolution, |arg| of the critical multiplier) and `frequency` (Hz, angle / (2 pi period):
-    the rate at which the growing mode turns relative to the orbit); `period` (s, of the orbit
-    at k_h); `complex_pair` (bool: the critical multiplier is complex, a Neimark-Sacker
-    crossing); `residual` (max|multiplier| - 1 at k_h); `analyses` (Floquet analyses run,
-    each an orbit by Newton-Krylov and an Arnoldi iteration); `jvps` (JVPs of P in all);
-    `k_values`, `spectral_radii` (analyses,) every analysed k_H and its max|multiplier|, in
-    k_H order; `analysis` (the `FloquetResult` at k_h: orbit, multipliers, modes).
+    **Attributes:** `k_h` (k_H**); `iterations` (Illinois steps after the bracket's two
+    ends); `bracket` (2,) the last interval holding the root; `multipliers` (k,) complex at
+    k_h, `multipliers_below` / `multipliers_above` (k,) at k_h (1 -+ `probe`; nan without);
+    `angle` (rad per revolution, |arg| of the critical multiplier) and `frequency` (Hz,
+    angle / (2 pi period): the rate at which the growing mode turns relative to the orbit);
+    `period` (s, of the orbit at k_h); `complex_pair` (bool: the critical multiplier is
+    complex, a Neimark-Sacker crossing); `residual` (max|multiplier| - 1 at k_h); `analyses`
+    (Floquet analyses run, each an orbit by Newton-Krylov and an Arnoldi iteration); `jvps`
+    (JVPs of P in all); `k_values`, `spectral_radii` (analyses,) every analysed k_H and its
+    max|multiplier|, in k_H order; `analysis` (the `FloquetResult` at k_h: orbit,
+    multipliers, modes).
     """
 
     k_h: jnp.ndarray
@@ -73,7 +74,7 @@ def critical_kh(
     model: FlickSwimmer,
     *,
     k_range=(0.2, 0.6),
-    probe: float = 0.05,
+    probe: float | None = 0.05,
     k_tol: float = 1e-5,
     max_iterations: int = 20,
     n_multipliers: int = 6,
@@ -99,7 +100,8 @@ def critical_kh(
     never leaves the bracket); the multipliers on both sides come from two more analyses.
 
     **Arguments:** `model` (template: its hook EI is replaced, `with_k_h`); `k_range` (lo,
-    hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5); `k_tol`
+    hi), 0 < lo < hi; `probe` relative offset of the side analyses, in (0, 0.5), or None for
+    none (a sweep that needs k_H** only: two analyses fewer; the side multipliers are nan); `k_tol`
     (stop when the bracket or the step is below k_tol x k_H); `max_iterations`;
     `n_multipliers`, `krylov_dim`, `n_steps`, `richardson`, `pieces` as `floquet`;
     `progress` (print each analysis' k_H and max|multiplier| to stderr as it finishes);
@@ -113,7 +115,8 @@ def critical_kh(
     lo, hi = (float(k) for k in k_range)
     check_range("k_range[0]", lo, high=100.0)
     check_range("k_range[1]", hi, low=lo, high=100.0)
-    check_range("probe", probe, high=0.5, high_inclusive=False)
+    if probe is not None:
+        check_range("probe", probe, high=0.5, high_inclusive=False)
     check_range("k_tol", k_tol, high=0.1)
     _check_int("max_iterations", max_iterations, 1)
     done = {}  # k -> FloquetResult
@@ -173,10 +176,13 @@ def critical_kh(
         if gc == 0.0 or abs(b - a) <= k_tol * c or step <= k_tol * c:
             break
     fl = done[c]
-    below = analyse(c * (1 - probe))
-    above = analyse(c * (1 + probe))
-    del below, above
-    fb, fa = done[c * (1 - probe)], done[c * (1 + probe)]
+    if probe is None:
+        side_below = side_above = jnp.full_like(fl.multipliers, jnp.nan)
+    else:
+        analyse(c * (1 - probe))
+        analyse(c * (1 + probe))
+        side_below = done[c * (1 - probe)].multipliers
+        side_above = done[c * (1 + probe)].multipliers
     period = fl.orbit.period
     lead = fl.multipliers[0]
     return CriticalResult(
@@ -184,8 +190,8 @@ def critical_kh(
         iterations=jnp.asarray(it),
         bracket=jnp.asarray(sorted((a, b))),
         multipliers=fl.multipliers,
-        multipliers_below=fb.multipliers,
-        multipliers_above=fa.multipliers,
+        multipliers_below=side_below,
+        multipliers_above=side_above,
         angle=fl.angle,
         frequency=fl.angle / (_TWO_PI * period),
         period=period,

@@ -38,8 +38,19 @@ def _prep_coupled_kh_star(rows, options):
         )
     n_hook, n_flag, n_body = flick.RESOLUTIONS[res]
     kw = {k: options[k] for k in ("k_tol", "n_steps", "pieces") if options[k] is not None}
+    kw["probe"] = None  # k_H** only: no side analyses
+    if options["k_range"] is not None and options["k_range_rigid"] is not None:
+        raise ValueError("options 'k_range' and 'k_range_rigid' are exclusive: give one")
     if options["k_range"] is not None:
         kw["k_range"] = tuple(options["k_range"])
+    rel = options["k_range_rigid"]
+    if rel is not None:
+        rel = tuple(float(x) for x in rel)
+        if len(rel) != 2 or not 0.0 < rel[0] < rel[1]:
+            raise ValueError(
+                f"options['k_range_rigid'] = {options['k_range_rigid']!r} is invalid: need "
+                "(lo, hi) with 0 < lo < hi, multiples of each geometry's rigid k_H*"
+            )
     uniq, inv = _unique_rows(rows, _GEOMETRY)
     found = []  # (k_H**, onset frequency, rigid k_H*, result code) per distinct geometry
     for u in uniq:
@@ -52,6 +63,8 @@ def _prep_coupled_kh_star(rows, options):
             n_body=n_body,
         )
         k_rigid = float(stability.critical_kh(flick.rigid_flagellum_swimmer(model)).k_h)
+        if rel is not None:
+            kw["k_range"] = (rel[0] * k_rigid, rel[1] * k_rigid)
         try:
             r = flick.critical_kh(model, **kw)
             found.append((float(r.k_h), float(r.frequency), k_rigid, 0))
@@ -86,12 +99,15 @@ register(
         "discretization (flick.rigid_flagellum_swimmer), to read k_H** against: the 'small' "
         "resolution's 6 flagellum segments do not resolve the helix ('helix' does). Long: "
         "15-80 min per geometry at 'small', about an hour at 'helix', on 2 cores; use "
-        "chunk_size 1 so that every finished point is kept",
+        "chunk_size 1 so that every finished point is kept. k_range: the search's bracket; "
+        "k_range_rigid: the bracket as multiples of each geometry's rigid k_H* (at 'helix' "
+        "k_H** is ~1.25 of it at Table I: [1.12, 1.36] brackets it there)",
         parameters=_GEOMETRY,
         outputs=("coupled_k_h_star", "onset_frequency", "rigid_k_h_star"),
         options={
             "resolution": "small",
             "k_range": None,
+            "k_range_rigid": None,
             "k_tol": None,
             "n_steps": None,
             "pieces": None,

@@ -1,0 +1,156 @@
+"""Resolution study of the flick itself (jaxflick.flick.run_flick).
+
+    python benchmarks/flick_resolution.py [--resolution NH NF NB ...] [--rtol R]
+
+The flick of the `flick` stage (k_H = 0.25 from a 17 deg hook tilt, 15 ms, the default
+torque-speed motor, saved every 0.1 ms; each run ends at its duration or where the rod
+leaves the model) at each resolution (hook segments, flagellum segments, body points): the
+flick time (the flagellum deflection first at 60 deg, interpolated between saved states),
+the largest hook and flagellum deflections, and the body's reorientation at the flick.
+Default resolutions: the quick one (20/12/100), then one change at a time from the default
+(20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40. The change of each number
+is given against the next finer resolution of the same family. Writes
+results_flick_resolution.json after every run, results_flick_resolution.md at the end, and
+`--save-quick` (ts, ys of the quick run: the contact profile's input,
+`benchmarks/flick.py --profile --contact`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+import jaxflick  # noqa: F401
+from jaxflick import flick as F
+
+HERE = Path(__file__).resolve().parent
+K_H, TILT, DURATION, DT_SAVE = 0.25, 0.3, 15e-3, 1e-4
+DEFAULT = ((20, 12, 100), (20, 30, 200), (20, 12, 200), (20, 30, 100), (40, 30, 200),
+           (20, 60, 200), (20, 30, 400))  # fmt: skip
+#: (family, coarse, fine) pairs whose change is tabulated
+PAIRS = (
+    ("flagellum", (20, 12, 200), (20, 30, 200)),
+    ("flagellum", (20, 30, 200), (20, 60, 200)),
+    ("body", (20, 30, 100), (20, 30, 200)),
+    ("body", (20, 30, 200), (20, 30, 400)),
+    ("hook", (20, 30, 200), (40, 30, 200)),
+    ("quick -> default", (20, 12, 100), (20, 30, 200)),
+)
+METRICS = (
+    ("flick_time_ms", "flick time (ms)"),
+    ("max_hook_deg", "largest hook deflection (deg)"),
+    ("max_flagellum_deg", "largest flagellum deflection (deg)"),
+    ("reorientation_deg", "reorientation at the flick (deg)"),
+)
+
+
+def crossing(ts, y, level):
+    """First time y reaches `level`, linear between saved states; nan if never."""
+    hit = np.flatnonzero(np.asarray(y) >= level)
+    if hit.size == 0:
+        return np.nan
+    i = int(hit[0])
+    if i == 0:
+        return float(ts[0])
+    f = (level - y[i - 1]) / (y[i] - y[i - 1])
+    return float(ts[i - 1] + f * (ts[i] - ts[i - 1]))
+
+
+def one(res, rtol, save):
+    t0 = time.perf_counter()
+    r = F.run_flick(
+        K_H,
+        duration=DURATION,
+        n_save=1 + round(DURATION / DT_SAVE),
+        resolution=res,
+        tilt=TILT,
+        rtol=rtol,
+        progress=True,
+    )
+    t_flick = crossing(r.ts, r.flagellum_angle, 60.0)
+    reo = float(np.interp(t_flick, r.ts, r.reorientation)) if np.isfinite(t_flick) else np.nan
+    if tuple(res) == (20, 12, 100) and save:
+        np.savez(save, ts=r.ts, ys=r.ys)
+    return dict(
+        resolution=list(res),
+        rtol=rtol,
+        flick_time_ms=1e3 * t_flick,
+        max_hook_deg=float(np.max(r.hook_angle)),
+        max_flagellum_deg=float(np.max(r.flagellum_angle)),
+        reorientation_deg=reo,
+        end_ms=1e3 * float(r.ts[-1]),
+        stopped=bool(np.isfinite(r.stop_time)),
+        steps=int(r.num_steps),
+        wall_s=float(r.wall_time),
+        process_wall_s=time.perf_counter() - t0,
+    )
+
+
+def _key(res):
+    return "/".join(map(str, res))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", type=int, nargs=3, action="append", default=None)
+    ap.add_argument("--rtol", type=float, default=1e-3)
+    ap.add_argument("--save-quick", default="/tmp/flick_quick.npz", help="ts, ys of 20/12/100")
+    args = ap.parse_args()
+    todo = [tuple(r) for r in (args.resolution or DEFAULT)]
+    load = os.getloadavg()[0]
+    path = HERE / "results_flick_resolution.json"
+    old = json.loads(path.read_text()) if path.exists() else {"rows": []}
+    rows = {(_key(r["resolution"]), r["rtol"]): r for r in old["rows"]}
+    for res in todo:
+        row = one(res, args.rtol, args.save_quick)
+        rows[(_key(res), args.rtol)] = row
+        print(json.dumps(row), flush=True)
+        path.write_text(json.dumps({"rows": list(rows.values())}, indent=1))
+    by = {k: r for (k, rt), r in rows.items() if rt == args.rtol}
+    lines = [
+        "# Resolution study of the flick",
+        "",
+        f"`python benchmarks/flick_resolution.py` (rtol {args.rtol}), 2 shared CPU cores, load "
+        f"average {load:.1f} at the start. `flick.run_flick` at k_H = {K_H}, {np.degrees(TILT):.0f}"
+        f" deg initial hook tilt, {1e3 * DURATION:.0f} ms (the `flick` stage's flick), saved "
+        "every 0.1 ms; flick time: the flagellum deflection first at 60 deg (interpolated); "
+        "the largest deflections over the run; the body's reorientation at the flick. A run "
+        "ends at its duration or where the rod leaves the model (`hook_contact`).",
+        "",
+        "| hook/flagellum/body | flick time (ms) | largest hook deflection (deg) | largest "
+        "flagellum deflection (deg) | reorientation at the flick (deg) | run ends (ms) | "
+        "steps | wall (min) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for k, r in by.items():
+        lines.append(
+            f"| {k} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
+            f"{r['max_flagellum_deg']:.1f} | {r['reorientation_deg']:.1f} | "
+            f"{r['end_ms']:.1f}{' (left the model)' if r['stopped'] else ''} | {r['steps']} | "
+            f"{r['wall_s'] / 60:.1f} |"
+        )
+    lines += [
+        "",
+        "Change of each number from a resolution to the next finer of the same family "
+        "(fine / coarse - 1):",
+        "",
+        "| family | coarse -> fine | " + " | ".join(t for _, t in METRICS) + " |",
+        "|---|---|" + "---|" * len(METRICS),
+    ]
+    for fam, a, b in PAIRS:
+        ra, rb = by.get(_key(a)), by.get(_key(b))
+        if ra is None or rb is None:
+            continue
+        cells = [f"{100 * (rb[m] / ra[m] - 1):+.1f}%" for m, _ in METRICS]
+        lines.append(f"| {fam} | {_key(a)} -> {_key(b)} | " + " | ".join(cells) + " |")
+    (HERE / "results_flick_resolution.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
