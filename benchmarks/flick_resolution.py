@@ -9,7 +9,8 @@ flick time (the flagellum deflection first at 60 deg, interpolated between saved
 the largest hook and flagellum deflections, and the body's reorientation at the flick.
 Default resolutions: the quick one (20/12/100), then one change at a time from the default
 (20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40. The change of each number
-is given against the next finer resolution of the same family. Writes
+is given against the next finer resolution of the same family, and with runs at a second
+`--rtol` (merged from the .json), against the tighter step control. Writes
 results_flick_resolution.json after every run, results_flick_resolution.md at the end, and
 `--save-quick` (ts, ys of the quick run: the contact profile's input,
 `benchmarks/flick.py --profile --contact`).
@@ -111,43 +112,54 @@ def main():
         rows[(_key(res), args.rtol)] = row
         print(json.dumps(row), flush=True)
         path.write_text(json.dumps({"rows": list(rows.values())}, indent=1))
-    by = {k: r for (k, rt), r in rows.items() if rt == args.rtol}
     lines = [
         "# Resolution study of the flick",
         "",
-        f"`python benchmarks/flick_resolution.py` (rtol {args.rtol}), 2 shared CPU cores, load "
-        f"average {load:.1f} at the start. `flick.run_flick` at k_H = {K_H}, {np.degrees(TILT):.0f}"
-        f" deg initial hook tilt, {1e3 * DURATION:.0f} ms (the `flick` stage's flick), saved "
-        "every 0.1 ms; flick time: the flagellum deflection first at 60 deg (interpolated); "
-        "the largest deflections over the run; the body's reorientation at the flick. A run "
-        "ends at its duration or where the rod leaves the model (`hook_contact`).",
+        "`python benchmarks/flick_resolution.py [--rtol R] [--resolution NH NF NB ...]`, 2 "
+        f"shared CPU cores (load average {load:.1f} at the start of the last invocation). "
+        f"`flick.run_flick` at k_H = {K_H}, {np.degrees(TILT):.0f} deg initial hook tilt, "
+        f"{1e3 * DURATION:.0f} ms (the `flick` stage's flick), saved every 0.1 ms; flick "
+        "time: the flagellum deflection first at 60 deg (interpolated); the largest "
+        "deflections over the run; the body's reorientation at the flick. A run ends at its "
+        "duration or where the rod leaves the model (`hook_contact`). rtol: the step "
+        "control (rtol = atol).",
         "",
-        "| hook/flagellum/body | flick time (ms) | largest hook deflection (deg) | largest "
-        "flagellum deflection (deg) | reorientation at the flick (deg) | run ends (ms) | "
-        "steps | wall (min) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| hook/flagellum/body | rtol | flick time (ms) | largest hook deflection (deg) | "
+        "largest flagellum deflection (deg) | reorientation at the flick (deg) | run ends (ms) "
+        "| steps | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for k, r in by.items():
+    for (k, rt), r in sorted(rows.items(), key=lambda kv: (-kv[0][1], kv[0][0])):
         lines.append(
-            f"| {k} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
+            f"| {k} | {rt:g} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
             f"{r['max_flagellum_deg']:.1f} | {r['reorientation_deg']:.1f} | "
             f"{r['end_ms']:.1f}{' (left the model)' if r['stopped'] else ''} | {r['steps']} | "
             f"{r['wall_s'] / 60:.1f} |"
         )
     lines += [
         "",
-        "Change of each number from a resolution to the next finer of the same family "
-        "(fine / coarse - 1):",
+        "Change of each number from a resolution to the next finer of the same family, and "
+        "from a step control to a tighter one (fine / coarse - 1):",
         "",
         "| family | coarse -> fine | " + " | ".join(t for _, t in METRICS) + " |",
         "|---|---|" + "---|" * len(METRICS),
     ]
-    for fam, a, b in PAIRS:
-        ra, rb = by.get(_key(a)), by.get(_key(b))
+    rtols = sorted({rt for _, rt in rows}, reverse=True)
+    pairs = [(f, (_key(a), rt), (_key(b), rt)) for f, a, b in PAIRS for rt in rtols]
+    pairs += [
+        ("step control", (k, a), (k, b))
+        for k in sorted({k for k, _ in rows})
+        for i, a in enumerate(rtols)
+        for b in rtols[i + 1 :]
+    ]
+    for fam, (ka, ra_t), (kb, rb_t) in pairs:
+        ra, rb = rows.get((ka, ra_t)), rows.get((kb, rb_t))
         if ra is None or rb is None:
             continue
         cells = [f"{100 * (rb[m] / ra[m] - 1):+.1f}%" for m, _ in METRICS]
-        lines.append(f"| {fam} | {_key(a)} -> {_key(b)} | " + " | ".join(cells) + " |")
+        what = f"{ka} -> {kb}" if ka != kb else f"{ka}: rtol {ra_t:g} -> {rb_t:g}"
+        what += f" (rtol {ra_t:g})" if ka != kb else ""
+        lines.append(f"| {fam} | {what} | " + " | ".join(cells) + " |")
     (HERE / "results_flick_resolution.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

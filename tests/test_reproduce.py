@@ -324,3 +324,68 @@ def test_stage_critical_is_computed_once_and_read_back_whole(tmp_path, monkeypat
             assert np.array_equal(np.asarray(getattr(a, f)), np.asarray(getattr(b, f))), f
     stability_stage.stage_critical(False)  # the other mode is its own entry
     assert calls == ["swimmer True", "swimmer False"]
+
+
+def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, monkeypatch):
+    """The flick-floquet stage's driving (the searches themselves are `flick.critical_kh`'s
+    tests; stand-ins here): full mode searches the default resolution with side analyses,
+    then the helix one in a bracket around the first k_H** without them, and reports the
+    change; quick mode one search and no change."""
+    import numpy as np
+
+    from jaxflick import flick, stability
+    from jaxflick.reproduce import flick_floquet as stage
+    from jaxflick.reproduce import stability as stability_stage
+
+    truth = {(20, 30, 200): 0.676, (6, 30, 100): 0.684, (6, 6, 60): 0.384}
+    searches = []
+
+    def fake_critical(model, **kw):
+        searches.append((model, kw))
+        k = truth[model]
+        lead = 0.99 * np.exp(0.148j)
+        z = np.array([lead, np.conj(lead), 0.3])
+        return types.SimpleNamespace(
+            k_h=k,
+            multipliers=z / abs(lead),
+            multipliers_below=1.005 * z,
+            multipliers_above=0.995 * z,
+            k_values=np.array([0.9 * k, k, 1.1 * k]),
+            spectral_radii=np.array([1.01, 1.0, 0.99]),
+            analysis=None,
+            complex_pair=True,
+            frequency=27.4,
+            period=8.6e-4,
+            analyses=3,
+            jvps=50,
+        )
+
+    s = np.linspace(0.0, 1.0, 8)
+    x = np.stack([s, 0.1 * s**2, 0.0 * s], 1) * 1e-6
+    monkeypatch.setattr(
+        flick, "flick_swimmer", lambda n_hook, n_flagellum, n_body: (n_hook, n_flagellum, n_body)
+    )
+    monkeypatch.setattr(flick, "critical_kh", fake_critical)
+    monkeypatch.setattr(flick, "rigid_flagellum_swimmer", lambda m: m)
+    monkeypatch.setattr(flick, "mode_shape", lambda m, a: (x, 1e-8 * (1 + 1j) * x))
+    monkeypatch.setattr(stability_stage, "build_swimmer", lambda quick: ("rigid", None))
+    monkeypatch.setattr(
+        stability, "critical_kh", lambda sw: types.SimpleNamespace(k_h=0.55 if sw else 0.0)
+    )
+    for d in ("full", "quick"):
+        (tmp_path / d).mkdir()
+    full = stage.run(tmp_path / "full", quick=False)
+    assert [m for m, _ in searches] == [(20, 30, 200), (6, 30, 100)]
+    assert searches[0][1]["probe"] == stage.PROBE and searches[1][1]["probe"] is None
+    lo, hi = searches[1][1]["k_range"]
+    assert lo == pytest.approx(0.97 * 0.676) and hi == pytest.approx(1.06 * 0.676)
+    change = full["coupled_kh_star_resolution_change"]
+    assert change["change"] == pytest.approx(0.676 / 0.684 - 1)
+    assert change["coarser_resolution"] == dict(n_hook=6, n_flagellum=30, n_body=100)
+    assert full["coupled_kh_star"]["ours"] == 0.676 and full["resolution"]["n_body"] == 200
+    assert (tmp_path / "full" / "fig_flick_floquet.png").stat().st_size > 10_000
+    json.dumps(full)  # serialisable
+    searches.clear()
+    quick = stage.run(tmp_path / "quick", quick=True)
+    assert [m for m, _ in searches] == [(6, 6, 60)]
+    assert quick["coupled_kh_star_resolution_change"] is None
