@@ -8,9 +8,9 @@ leaves the model) at each resolution (hook segments, flagellum segments, body po
 flick time (the flagellum deflection first at 60 deg, interpolated between saved states),
 the largest hook and flagellum deflections, and the body's reorientation at the flick.
 Default resolutions: the quick one (20/12/100), then one change at a time from the default
-(20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40. The change of each number
-is given against the next finer resolution of the same family, and with runs at a second
-`--rtol` (merged from the .json), against the tighter step control. Writes
+(20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40 (80 on request). The change
+of each number is given against the next finer resolution of the same family, and with
+runs at a second `--rtol` (merged from the .json), against the tighter step control. Writes
 results_flick_resolution.json after every run, results_flick_resolution.md at the end, and
 `--save-quick` (ts, ys of the quick run: the contact profile's input,
 `benchmarks/flick.py --profile --contact`).
@@ -40,6 +40,7 @@ PAIRS = (
     ("body", (20, 30, 100), (20, 30, 200)),
     ("body", (20, 30, 200), (20, 30, 400)),
     ("hook", (20, 30, 200), (40, 30, 200)),
+    ("hook", (40, 30, 200), (80, 30, 200)),
     ("quick -> default", (20, 12, 100), (20, 30, 200)),
 )
 METRICS = (
