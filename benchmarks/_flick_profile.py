@@ -11,7 +11,7 @@ import numpy as np
 
 from jaxflick import flick as F
 from jaxflick.flick import _dynamics as D
-from jaxflick.flick._model import contact_energy, contact_forces
+from jaxflick.flick._model import contact_energy
 from jaxflick.rod._stepper import GAMMA
 
 PROFILE_HEADER = "## Profile of one step"
@@ -30,12 +30,6 @@ def _timed(f, *args, reps=5):
     return first, float(np.median(runs))
 
 
-def _elastic(model, t, v):
-    x, q = D.body_frame_rod(model, *D.unpack(model, v)[2:])
-    g, m = model.rod_at(t).loads(x, q)
-    return jnp.concatenate([g + contact_forces(model, x), m], 1)
-
-
 @eqx.filter_jit
 def _j_hydro(model, v):
     return F.hydro_matrices(model, D._x_of(model, v))
@@ -43,12 +37,12 @@ def _j_hydro(model, v):
 
 @eqx.filter_jit
 def _j_elastic(model, t, v):
-    return _elastic(model, t, v)
+    return D._elastic_loads(model, t, v)
 
 
 @eqx.filter_jit
 def _j_elastic_jac(model, t, v):
-    return jax.jacfwd(lambda vv: _elastic(model, t, vv))(v)
+    return D.elastic_jacobian(model, t, v)
 
 
 @eqx.filter_jit
@@ -57,18 +51,8 @@ def _j_rhs_frozen(model, t, v, mats):
 
 
 @eqx.filter_jit
-def _j_jac_frozen(model, t, v, mats):
-    return jax.jacfwd(lambda vv: D._rhs(model, t, vv, mats))(v)
-
-
-@eqx.filter_jit
-def _j_rhs(model, t, v):
-    return D._rhs(model, t, v)
-
-
-@eqx.filter_jit
-def _j_derivs(model, t, v):
-    return D._derivs(model, t, v)
+def _j_derivs(model, t, v, mats):
+    return D._derivs(model, t, v, mats, "coloured")
 
 
 @jax.jit
@@ -82,10 +66,12 @@ def _j_solve(lu, b):
 
 
 def profile(model, v, t, window, n_save, reps=5):
-    """Time the pieces of one step at state v, then run `window` s from v (module doc, 3)."""
+    """Time the pieces of one step of the default stepper (matrices once per attempted step,
+    at its stage point, reused for f, df/dt and the coloured J at the accepted state) at
+    state v, then run `window` s from v (module doc, 3)."""
     t = jnp.asarray(t)
     mats = _j_hydro(model, v)
-    _, _, jm = _j_derivs(model, t, v)
+    _, _, jm = _j_derivs(model, t, v, mats)
     lu = _j_lu(jm, jnp.asarray(1e-5))
     b = jnp.ones(v.shape[0])
     pieces = dict(
@@ -93,14 +79,13 @@ def profile(model, v, t, window, n_save, reps=5):
         elastic=_timed(_j_elastic, model, t, v, reps=reps),
         elastic_jac=_timed(_j_elastic_jac, model, t, v, reps=reps),
         rhs_frozen=_timed(_j_rhs_frozen, model, t, v, mats, reps=reps),
-        jac_frozen=_timed(_j_jac_frozen, model, t, v, mats, reps=reps),
-        rhs=_timed(_j_rhs, model, t, v, reps=reps),
-        derivs=_timed(_j_derivs, model, t, v, reps=reps),
+        derivs=_timed(_j_derivs, model, t, v, mats, reps=reps),
         lu=_timed(_j_lu, jm, jnp.asarray(1e-5), reps=reps),
         solve=_timed(_j_solve, lu, b, reps=reps),
     )
     w = {k: p[1] for k, p in pieces.items()}
-    attempt = w["rhs"] + w["lu"] + 3 * w["solve"]  # one trial step (f at the stage, W, 3 solves)
+    # one trial step: the matrices and f at the stage point, the W-matrix, 3 solves
+    attempt = w["hydro"] + w["rhs_frozen"] + w["lu"] + 3 * w["solve"]
     ts = float(t) + np.linspace(0.0, window, n_save)
     F.simulate(model, ts[:2], state0=v, chunk=1)  # compile the integrator once
     tc = time.perf_counter()
@@ -127,13 +112,11 @@ def profile_lines(title, p):
     step = p["attempt"] + w["derivs"]
     per = p["wall"] / max(p["steps"], 1)
     rows = [
-        ("hydrodynamic matrices (`hydro_matrices`)", "hydro"),
+        ("hydrodynamic matrices (`hydro_matrices`, once per trial step)", "hydro"),
         ("elastic + contact loads", "elastic"),
-        ("their Jacobian (jacfwd)", "elastic_jac"),
+        ("their coloured Jacobian (elastic part, `elastic_jacobian`)", "elastic_jac"),
         ("right-hand side, matrices given (joint solve, velocities)", "rhs_frozen"),
-        ("Jacobian of the right-hand side (jacfwd, matrices frozen)", "jac_frozen"),
-        ("right-hand side with its matrices (one per trial step)", "rhs"),
-        ("f, df/dt, J at an accepted step (`_derivs`)", "derivs"),
+        ("f, df/dt, coloured J at an accepted step, matrices reused (`_derivs`)", "derivs"),
         (f"LU of the W-matrix ({p['n']} x {p['n']})", "lu"),
         ("one LU solve (3 per trial step)", "solve"),
     ]
@@ -144,13 +127,11 @@ def profile_lines(title, p):
         "|---|---|---|---|",
     ]
     share = dict(
-        hydro=2 * w["hydro"],
+        hydro=w["hydro"],
         elastic=None,
         elastic_jac=None,
-        rhs_frozen=None,
-        jac_frozen=w["jac_frozen"],
-        rhs=None,
-        derivs=None,
+        rhs_frozen=w["rhs_frozen"],
+        derivs=w["derivs"],
         lu=w["lu"],
         solve=3 * w["solve"],
     )

@@ -27,6 +27,9 @@
    time (first call over a tiny window) apart, wall per simulated ms, steps, the ratio, and
    the accuracy change (end state, speed and motor rate of one against the other). With it,
    the resistance of the rigid hook + flagellum with per-node against uniform quadrature.
+   With `--contact FILE.npz` instead: the three configurations through contact, at the
+   quick resolution from the flick run's first saved state in contact (as in 3.), over
+   `--window` (0.5 ms).
 Writes benchmarks/results_flick.md. The Floquet analysis: benchmarks/flick_floquet.py.
 """
 
@@ -192,10 +195,11 @@ def quadrature_rows(res):
     return rows, pts
 
 
-def _run_config(model, ts, stepper, jacobian, label):
-    kw = dict(chunk=ts.size - 1, stepper=stepper, jacobian=jacobian)
+def _run_config(model, ts, stepper, jacobian, label, state0=None):
+    kw = dict(chunk=ts.size - 1, stepper=stepper, jacobian=jacobian, state0=state0)
     t = time.perf_counter()
-    F.simulate(model, ts[:2] * 1e-3, **kw)  # compile (same program, negligible window)
+    tiny = np.array([ts[0], ts[0] + 1e-3 * (ts[1] - ts[0])])
+    F.simulate(model, tiny, **kw)  # compile (same program, negligible window)
     compile_t = time.perf_counter() - t
     sol = F.simulate(model, ts, **kw)
     ys = sol.ys
@@ -215,6 +219,74 @@ def _run_config(model, ts, stepper, jacobian, label):
     return out
 
 
+def _replace_section(path, header, lines):
+    """Write `lines` (starting with `header`) in place of the section of `path` that starts
+    with `header` and runs to the next "## " heading (or append it); the rest is kept."""
+    old = path.read_text() if path.exists() else ""
+    text = "\n".join(lines).rstrip() + "\n"
+    if header in old:
+        pre, post = old.split(header, 1)
+        nxt = post.find("\n## ")
+        rest = post[nxt + 1 :] if nxt >= 0 else ""
+        new = pre + text + ("\n" + rest if rest else "")
+    else:
+        new = old.rstrip() + "\n\n" + text
+    path.write_text(new)
+
+
+CONFIGS = (
+    ("baseline: uniform quadrature, matrices twice per step, dense J", "uniform", "baseline",
+     "dense"),
+    ("uniform quadrature, matrices reused, coloured J", "uniform", "reuse", "coloured"),
+    ("fast (default): per-node quadrature, matrices reused, coloured J", "per_node", "reuse",
+     "coloured"),
+)  # fmt: skip
+CONTACT_HEADER = "## Through contact: the baseline against the fast configuration"
+
+
+def main_compare_contact(args):
+    """Baseline against the fast configuration through contact (module doc, 4)."""
+    res = F.RESOLUTIONS["quick"]
+    window = args.window or 5e-4
+    torque = 2000e-21
+    load = os.getloadavg()[0]
+    d = np.load(args.contact)
+    probe = _swimmer(res, 0.25, torque, law=True)
+    e = [float(contact_energy(probe, D._x_of(probe, jnp.asarray(y)))) for y in d["ys"]]
+    i = int(np.flatnonzero(np.asarray(e) > 0)[0])
+    t0, y0 = float(d["ts"][i]), jnp.asarray(d["ys"][i])
+    ts = np.array([t0, t0 + window])
+    runs = [
+        _run_config(_swimmer(res, 0.25, torque, law=True, n_sub=q), ts, st, jac, lab, y0)
+        for lab, q, st, jac in CONFIGS
+    ]
+    base = runs[0]
+    lines = [
+        CONTACT_HEADER + " (`python benchmarks/flick.py --compare --contact FILE`)",
+        "",
+        f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
+        f"the k_H = 0.25 flick (torque-speed law of `run_flick`) from its first saved state "
+        f"with the steric contact active (t = {1e3 * t0:.1f} ms) over {1e3 * window:.2f} ms, "
+        f"one compiled call each, rtol = atol = 1e-3; 2 shared CPU cores, load average "
+        f"{load:.1f} at the start, all configurations in one process.",
+        "",
+        "| configuration | compile (s) | wall (s) | steps (rejected) | speedup | hook angle at "
+        "the end (deg) | max node distance to the baseline's at the end (nm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in runs:
+        dx = 1e9 * float(np.max(np.linalg.norm(r["x_end"] - base["x_end"], axis=1)))
+        lines.append(
+            f"| {r['label']} | {r['compile']:.1f} | {r['wall']:.1f} | {r['steps']} "
+            f"({r['rejected']}) | {base['wall'] / r['wall']:.2f}x | {r['hook']:.3f} | "
+            f"{dx:.2f} |"
+        )
+    lines.append("")
+    _replace_section(HERE / "results_flick.md", CONTACT_HEADER, lines)
+    print("\n".join(lines))
+    print(f"wrote the contact comparison section of {HERE / 'results_flick.md'}")
+
+
 def main_compare(args):
     """Baseline against the fast configuration (module doc, 4)."""
     res = F.RESOLUTIONS["quick" if args.quick else "default"]
@@ -224,24 +296,9 @@ def main_compare(args):
     ts = np.linspace(0.0, window, 2)
 
     rows, pts = quadrature_rows(res)
-    configs = [
-        (
-            "baseline: uniform quadrature, matrices twice per step, dense J",
-            "uniform",
-            "baseline",
-            "dense",
-        ),
-        ("uniform quadrature, matrices reused, coloured J", "uniform", "reuse", "coloured"),
-        (
-            "fast (default): per-node quadrature, matrices reused, coloured J",
-            "per_node",
-            "reuse",
-            "coloured",
-        ),
-    ]
     runs = [
         _run_config(_swimmer(res, k_h, torque, n_sub=q), ts, st, jac, lab)
-        for lab, q, st, jac in configs
+        for lab, q, st, jac in CONFIGS
     ]
     base = runs[0]
     lines = [
@@ -286,15 +343,9 @@ def main_compare(args):
     for nm, a, b in rows:
         lines.append(f"| {nm} | {float(a):.5g} | {float(b):.5g} | {100 * (b / a - 1):+.3f}% |")
     lines.append("")
-    path = HERE / "results_flick.md"
-    old = path.read_text() if path.exists() else ""
-    if COMPARE_HEADER in old:
-        pre, post = old.split(COMPARE_HEADER, 1)
-        nxt = post.find("\n## ")
-        old = pre + (post[nxt + 1 :] if nxt >= 0 else "")
-    path.write_text(old.rstrip() + "\n\n" + "\n".join(lines))
+    _replace_section(HERE / "results_flick.md", COMPARE_HEADER, lines)
     print("\n".join(lines))
-    print(f"wrote the comparison section of {path}")
+    print(f"wrote the comparison section of {HERE / 'results_flick.md'}")
 
 
 def main():
@@ -306,7 +357,7 @@ def main():
     ap.add_argument("--compare", action="store_true", help="baseline against the fast setup")
     args = ap.parse_args()
     if args.compare:
-        return main_compare(args)
+        return main_compare_contact(args) if args.contact else main_compare(args)
     if args.profile:
         return main_profile(args)
     res = F.RESOLUTIONS["quick" if args.quick else "default"]
@@ -399,10 +450,8 @@ def main_profile(args):
             "at this resolution).",
             "",
         ]
-    path = HERE / "results_flick.md"
-    head = path.read_text().split(PROFILE_HEADER)[0].rstrip() + "\n\n" if path.exists() else ""
-    path.write_text(head + "\n".join(lines))
-    print(f"wrote the profile section of {path}")
+    _replace_section(HERE / "results_flick.md", PROFILE_HEADER, lines)
+    print(f"wrote the profile section of {HERE / 'results_flick.md'}")
 
 
 if __name__ == "__main__":
