@@ -424,10 +424,11 @@ def main_profile(args):
         "",
         f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
         f"2 shared CPU cores, load average {load:.1f} at the start (other jobs running: "
-        "absolute times are inflated, the shares are what matters). Pieces timed apart on "
-        "the same state; a step = one trial step (right-hand side with its hydrodynamic "
-        "matrices, LU of the W-matrix, 3 solves) + `_derivs` at the accepted state "
-        "(matrices, df/dt by jvp, J by jacfwd with the matrices frozen).",
+        "absolute times are inflated, the shares are what matters). Pieces of the default stepper "
+        "timed apart on the same state; a step = one trial step (the hydrodynamic matrices and the "
+        "right-hand side at its stage point, LU of the W-matrix, 3 solves) + `_derivs` at "
+        "the accepted state (f, df/dt by jvp and the coloured J, with the stage point's "
+        "matrices reused).",
         "",
     ]
     lines += profile_lines("Forward run, k_H = 1, state at 0.3 ms from a 2.9 deg tilt", p_fwd)
