@@ -1,15 +1,15 @@
 """Benchmark of jaxflick.flick (body + flexible hook + flexible flagellum, full interaction).
 
-    python benchmarks/flick.py [--quick] [--window 1e-3]
+    python benchmarks/flick.py [--quick] [--window 0.05]
 
 1. The coupled hydrodynamic matrices (`hydro_matrices`: rod-rod and rod-body kernels with
    segment spreading, the body Schur complement) in JAX (jit) against a plain NumPy
    implementation of the same computation, run in the same process: ratio of run times;
    compile time reported separately; the two results agree to round-off (checked).
-2. Time integration: wall time per simulated millisecond at the default resolution
-   (hook 20, flagellum 30, body 200 points) for k_H = 1 (stable run), compile time (first
-   call over a tiny window) separately; the 50 ms projection against the aim (30
-   minutes on 2 cores) and the peak memory (ru_maxrss) against 24 GB.
+2. Time integration: a 50 ms forward run (`--window`) at the default resolution (hook 20,
+   flagellum 30, body 200 points) for k_H = 1 (stable run), compile time (first call over a
+   tiny window) separately; its wall time against the aim (60 s on 2 cores) and the peak
+   memory (ru_maxrss) against 24 GB.
 3. Profile of one step (`--profile`): each jitted piece of a ROS2 step of
    `flick.simulate` timed separately on the same state (block_until_ready, median of
    repeats): the hydrodynamic matrices, the elastic (and contact) loads and their Jacobian,
@@ -361,7 +361,7 @@ def main():
     if args.profile:
         return main_profile(args)
     res = F.RESOLUTIONS["quick" if args.quick else "default"]
-    window = args.window or (2e-4 if args.quick else 1e-3)
+    window = args.window or (2e-4 if args.quick else 50e-3)
     k_h, torque = 1.0, 2000e-21
     model = _swimmer(res, k_h, torque)
     load = os.getloadavg()[0]
@@ -374,7 +374,8 @@ def main():
     lines = [
         "# Flick simulation (`jaxflick.flick`) benchmark",
         "",
-        f"`python benchmarks/flick.py{' --quick' if args.quick else ''}`, 2 CPU cores, float64,"
+        f"`python benchmarks/flick.py{' --quick' if args.quick else ''}"
+        f"{f' --window {args.window}' if args.window else ''}`, 2 CPU cores, float64,"
         f" single-threaded OpenBLAS, load average {load:.1f} at the start. Resolution: hook "
         f"{res[0]}, flagellum {res[1]} segments, body {res[2]} points; k_H = {k_h}, motor "
         f"torque {torque * 1e21:.0f} pN nm (stable forward run).",
@@ -391,12 +392,13 @@ def main():
         "|---|---|",
         f"| compile (s) | {rb['compile']:.1f} |",
         f"| simulated window | {1e3 * window:.2f} ms, {rb['steps']} steps |",
-        f"| wall per simulated ms | {per_ms:.1f} s |",
-        f"| 50 ms projected | {50 * per_ms / 60:.1f} min (aim: 30 min) |",
+        f"| wall of the run (compile apart) | {rb['wall']:.1f} s |",
+        f"| wall per simulated ms | {per_ms:.2f} s |",
+        f"| 50 ms at this rate | {50 * per_ms:.0f} s (aim: 60 s) |",
         f"| peak memory (ru_maxrss) | {rss_gb:.2f} GB (aim: 24 GB) |",
         "",
-        "The projection assumes the step count per millisecond of this stable run; a flick "
-        "(large deflection) takes smaller steps.",
+        "From a 2.9 deg hook tilt the run settles onto its orbit; a flick (large deflection, "
+        "contact) takes four times as many steps per motor turn (the profile below).",
     ]
     name = "results_flick_quick.md" if args.quick else "results_flick.md"
     old = (HERE / name).read_text() if (HERE / name).exists() else ""
