@@ -1,6 +1,7 @@
 """Resolution study of the flick itself (jaxflick.flick.run_flick).
 
     python benchmarks/flick_resolution.py [--resolution NH NF NB ...] [--rtol R]
+    python benchmarks/flick_resolution.py --report
 
 The flick of the `flick` stage (k_H = 0.25 from a 17 deg hook tilt, 15 ms, the default
 torque-speed motor, saved every 0.1 ms; each run ends at its duration or where the rod
@@ -102,8 +103,9 @@ def main():
     ap.add_argument("--resolution", type=int, nargs=3, action="append", default=None)
     ap.add_argument("--rtol", type=float, default=1e-3)
     ap.add_argument("--save-quick", default="/tmp/flick_quick.npz", help="ts, ys of 20/12/100")
+    ap.add_argument("--report", action="store_true", help="only the .md from the .json")
     args = ap.parse_args()
-    todo = [tuple(r) for r in (args.resolution or DEFAULT)]
+    todo = [] if args.report else [tuple(r) for r in (args.resolution or DEFAULT)]
     load = os.getloadavg()[0]
     path = HERE / "results_flick_resolution.json"
     old = json.loads(path.read_text()) if path.exists() else {"rows": []}
