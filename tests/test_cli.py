@@ -107,7 +107,9 @@ def test_flick_command_takes_lab_units(monkeypatch):
     monkeypatch.setattr(jaxflick.flick, "run_flick", fake_run_flick)
     argv = ["flick", "--k-h", "0.3", "--duration", "15", "--tau", "4", "--t-wind", "2"]
     argv += ["--motor-torque", "1500", "--body-length", "3.0", "--body-width", "1.0"]
+    argv += ["--rtol", "1e-4"]
     assert cli.main(argv) == 2
+    assert seen["rtol"] == pytest.approx(1e-4)
     assert seen["duration"] == pytest.approx(15e-3) and seen["tau"] == pytest.approx(4e-3)
     assert seen["t_wind"] == pytest.approx(2e-3)
     assert float(seen["motor"].torque) == pytest.approx(1500e-21)

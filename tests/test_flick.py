@@ -196,6 +196,9 @@ def test_bad_input():
         F.run_flick(-1.0)
     with pytest.raises(ValueError, match="resolution"):
         F.run_flick(0.5, resolution="huge")
+    for bad in (0.0, 0.5):
+        with pytest.raises(ValueError, match="rtol"):
+            F.run_flick(0.5, rtol=bad)
     small = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60)
     with pytest.raises(ValueError, match="stepper"):
         F.simulate(small, [0.0, 1e-6], stepper="rk4")

@@ -57,6 +57,13 @@ def register(subparsers):
     p.add_argument("--duration", type=float, default=10.0, help="simulated time (ms; 10)")
     p.add_argument("--frames", type=int, default=41, help="saved states (>= 3; 41)")
     p.add_argument(
+        "--rtol",
+        type=float,
+        default=1e-3,
+        help="step control (rtol = atol, in (0, 0.1]; 1e-3): a tighter one damps the growing "
+        "mode less, so the flick comes earlier (about 10% at 1e-4 for k_H = 0.25)",
+    )
+    p.add_argument(
         "--motor-torque",
         type=float,
         default=2000.0,
@@ -134,6 +141,7 @@ def _main(args: argparse.Namespace) -> int:
         tau=args.tau * 1e-3,
         body=body,
         resolution=args.resolution,
+        rtol=args.rtol,
         progress=True,
         cache=not args.no_cache,
     )

@@ -105,7 +105,9 @@ def run_flick(
     given, the hook stiffens from `k_h` toward it, starting at `t_wind` with time constant
     `tau`: `WindingStiffness`),
     `body` (default Table I), `resolution` (a `RESOLUTIONS` name or (n_hook, n_flagellum,
-    n_body)), `tilt` (initial hook deflection, rad), `rtol` (step control),
+    n_body)), `tilt` (initial hook deflection, rad), `rtol` (step control, rtol = atol, in
+    (0, 0.1]: 1e-3 delays the k_H = 0.25 flick by ~10% against 1e-4, whose damping of the
+    growing mode is smaller; benchmarks/results_flick_resolution.md),
     `stop_when_invalid` (end the run at the first saved state outside the model,
     `hook_contact`: a hook kinked tighter than its radius, or contacts pressed in by more
     than half the radii (clearance < 0.5, wall < 0.9) where the steric penalty no longer
@@ -120,6 +122,7 @@ def run_flick(
     """
     check_range("k_h", k_h, high=100.0)
     check_range("duration", duration, high=1.0, unit="s")
+    check_range("rtol", rtol, high=0.1)
     if int(n_save) < 3:
         raise ValueError(f"n_save = {n_save} is invalid: need >= 3")
     motor = RUN_MOTOR if motor is None else motor
