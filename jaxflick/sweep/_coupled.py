@@ -98,7 +98,8 @@ register(
         "orbit, and rigid_k_h_star, the paper's rigid-flagellum k_H* of the same "
         "discretization (flick.rigid_flagellum_swimmer), to read k_H** against: the 'small' "
         "resolution's 6 flagellum segments do not resolve the helix ('helix' does). Long: "
-        "15-80 min per geometry at 'small', about an hour at 'helix', on 2 cores; use "
+        "15-60 min per geometry at 'small', about half an hour at 'helix' (five analyses, "
+        "beside another job), on 2 cores; use "
         "chunk_size 1 so that every finished point is kept. k_range: the search's bracket; "
         "k_range_rigid: the bracket as multiples of each geometry's rigid k_H* (at 'helix' "
         "k_H** is ~1.25 of it at Table I: [1.12, 1.36] brackets it there)",
