@@ -2,6 +2,7 @@
 
     python benchmarks/flick_floquet_geometry.py [--body-length L ...] [--twist-ratio R ...]
         [--resolution NH NF NB] [--bracket LO HI] [--k-tol T] [--tag NAME]
+    python benchmarks/flick_floquet_geometry.py --report [--tag NAME]
 
 For each body length (um; the other parameters Table I) and each hook GJ / EI (at the Table I
 body), one point: the paper's rigid-flagellum k_H* of the same discretization
@@ -94,7 +95,10 @@ def main():
     ap.add_argument("--bracket", type=float, nargs=2, default=[1.12, 1.36])
     ap.add_argument("--k-tol", type=float, default=2e-3)
     ap.add_argument("--tag", default="")
+    ap.add_argument("--report", action="store_true", help="only the .md from the .json")
     args = ap.parse_args()
+    if args.report:
+        args.body_length, args.twist_ratio = [], []
     tag = f"_{args.tag}" if args.tag else ""
     path = HERE / f"results_flick_floquet_geometry{tag}.json"
     load = os.getloadavg()[0]
@@ -105,6 +109,9 @@ def main():
     rows = {(round(r["body_length_um"], 6), r["twist_ratio"]): r for r in old}
     for L, ratio in points:
         row = point(L, ratio, tuple(args.resolution), args.bracket, args.k_tol)
+        # merged with what the file holds now (another process may have added points)
+        now = json.loads(path.read_text())["rows"] if path.exists() else []
+        rows.update({(round(r["body_length_um"], 6), r["twist_ratio"]): r for r in now})
         rows[(round(row["body_length_um"], 6), ratio)] = row
         print(json.dumps(row), flush=True)
         path.write_text(json.dumps(dict(rows=list(rows.values())), indent=1))
