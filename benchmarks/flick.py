@@ -234,6 +234,11 @@ def _replace_section(path, header, lines):
     path.write_text(new)
 
 
+def _end_distance(run, base):
+    """Largest node distance (nm) between two runs' end states."""
+    return 1e9 * float(np.max(np.linalg.norm(run["x_end"] - base["x_end"], axis=1)))
+
+
 CONFIGS = (
     ("baseline: uniform quadrature, matrices twice per step, dense J", "uniform", "baseline",
      "dense"),
@@ -275,7 +280,7 @@ def main_compare_contact(args):
         "|---|---|---|---|---|---|---|",
     ]
     for r in runs:
-        dx = 1e9 * float(np.max(np.linalg.norm(r["x_end"] - base["x_end"], axis=1)))
+        dx = _end_distance(r, base)
         lines.append(
             f"| {r['label']} | {r['compile']:.1f} | {r['wall']:.1f} | {r['steps']} "
             f"({r['rejected']}) | {base['wall'] / r['wall']:.2f}x | {r['hook']:.3f} | "
@@ -327,7 +332,7 @@ def main_compare(args):
         "|---|---|---|---|---|",
     ]
     for r in runs:
-        dx = 1e9 * float(np.max(np.linalg.norm(r["x_end"] - base["x_end"], axis=1)))
+        dx = _end_distance(r, base)
         lines.append(
             f"| {r['label']} | {r['speed']:.3f} | {r['rate']:.2f} | {r['hook']:.3f} | {dx:.2f} |"
         )

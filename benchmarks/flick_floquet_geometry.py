@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from flick_floquet_resolution import critical_row  # benchmarks/: on sys.path as a script
 
 import jaxflick  # noqa: F401
 from jaxflick import flick as F
@@ -69,21 +70,7 @@ def point(body_length, twist_ratio, res, bracket, k_tol):
     except F.OnsetNotBracketedError as e:
         row.update(k_h=None, reason=str(e), wall=time.perf_counter() - t0)
         return row
-    lead = complex(np.asarray(r.multipliers)[0])
-    row.update(
-        k_h=float(r.k_h),
-        bracket=[float(x) for x in np.asarray(r.bracket)],
-        multiplier=[lead.real, lead.imag],
-        residual=float(r.residual),
-        angle=float(r.angle),
-        hz=float(r.frequency),
-        period=float(r.period),
-        analyses=int(r.analyses),
-        jvps=int(r.jvps),
-        k_values=[float(x) for x in np.asarray(r.k_values)],
-        spectral_radii=[float(x) for x in np.asarray(r.spectral_radii)],
-        wall=time.perf_counter() - t0,
-    )
+    row.update(critical_row(r), wall=time.perf_counter() - t0)
     return row
 
 
@@ -139,7 +126,8 @@ def main():
             continue
         lines.append(
             f"| {L:.2f} | {ratio:g} | {rigid} | {r['k_h']:.4f} | "
-            f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['angle']:.3f}, {r['hz']:.1f} | "
+            f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['angle']:.3f}, "
+            f"{r['frequency']:.1f} | "
             f"{1e3 * r['period']:.3f} | {r['analyses']} | {r['wall'] / 60:.0f} |"
         )
     (HERE / f"results_flick_floquet_geometry{tag}.md").write_text("\n".join(lines) + "\n")

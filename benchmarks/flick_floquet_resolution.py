@@ -100,6 +100,25 @@ def main():
     print("\n".join(lines))
 
 
+def critical_row(r):
+    """The JSON-ready numbers of a `flick.CriticalResult` (k_H**, its bracket, the critical
+    multiplier, its turn, the analyses)."""
+    lead = complex(np.asarray(r.multipliers)[0])
+    return dict(
+        k_h=float(r.k_h),
+        bracket=[float(x) for x in np.asarray(r.bracket)],
+        multiplier=[lead.real, lead.imag],
+        residual=float(r.residual),
+        angle=float(r.angle),
+        frequency=float(r.frequency),
+        period=float(r.period),
+        analyses=int(r.analyses),
+        jvps=int(r.jvps),
+        k_values=[float(x) for x in np.asarray(r.k_values)],
+        spectral_radii=[float(x) for x in np.asarray(r.spectral_radii)],
+    )
+
+
 def main_search(args):
     load = os.getloadavg()[0]
     tag = f"_{args.tag}" if args.tag else ""
@@ -111,21 +130,10 @@ def main_search(args):
         r = F.critical_kh(
             m, k_range=tuple(args.search), k_tol=args.k_tol, probe=None, progress=True
         )
-        lead = complex(np.asarray(r.multipliers)[0])
         rows.append(
             dict(
                 resolution=[nh, nf, nb],
-                k_h=float(r.k_h),
-                bracket=[float(x) for x in np.asarray(r.bracket)],
-                multiplier=[lead.real, lead.imag],
-                residual=float(r.residual),
-                angle=float(r.angle),
-                frequency=float(r.frequency),
-                period=float(r.period),
-                analyses=int(r.analyses),
-                jvps=int(r.jvps),
-                k_values=[float(x) for x in np.asarray(r.k_values)],
-                spectral_radii=[float(x) for x in np.asarray(r.spectral_radii)],
+                **critical_row(r),
                 rigid_k_h=k_rigid,
                 wall=time.perf_counter() - t0,
             )
