@@ -5,9 +5,9 @@ rod leaves the model's validity). Full mode:
 - onset: k_H = 0.35, 0.45, 0.55, 0.7 for 15 ms each (~17 revolutions) from a 2.9 deg hook
   tilt, the growth rate of the hook-deflection amplitude of each and the onset k_H where it
   changes sign (compared with the linearized k_H*);
-- flicks: k_H = 0.25 (15 ms) and 0.3 (20 ms) from a 17 deg hook tilt at the quick resolution,
-  with the first time the flagellum deflection reaches 60 deg and the body's
-  reorientation then;
+- flicks: k_H = 0.25 (15 ms) and 0.3 (20 ms) from a 17 deg hook tilt at the default
+  resolution and rtol 1e-4 (converged: `FLICK_RESOLUTION`, `FLICK_RTOL`), with the first
+  time the flagellum deflection reaches 60 deg and the body's reorientation then;
 - the reorientation against body size (k_H = 0.25, body lengths 2.4, 3.2 (Table I), 4.0 um;
   15, 15, 20 ms);
 - winding: k_H = 0.25 stiffening toward the wound hook's k_H = 1.1 (EI_w at 2000 pN nm).
@@ -31,7 +31,11 @@ ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplit
 FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
 FLICK_TILT = 0.3  # rad (17 deg)
 WIND_DURATION = 15e-3
-FLICK_RESOLUTION = "quick"  # (20, 12, 100): the contact phase needs small steps
+#: the flick runs' resolution and step control, converged (benchmarks/results_flick_resolution.md:
+#: the flick time changes by < 1.5% to finer flagellum, body or hook; rtol 1e-3 delays it by
+#: 10%, 1e-5 leaves it unchanged)
+FLICK_RESOLUTION = "default"  # (20, 30, 200)
+FLICK_RTOL = 1e-4
 BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
 
@@ -106,6 +110,7 @@ def run(out: Path, quick: bool) -> dict:
                 n_save=1 + round(dur / 1e-4),
                 resolution=FLICK_RESOLUTION,
                 tilt=FLICK_TILT,
+                rtol=FLICK_RTOL,
                 **kw,
             )
 
@@ -161,7 +166,7 @@ def run(out: Path, quick: bool) -> dict:
     if quick:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
     else:
-        note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt"
+        note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt, rtol {FLICK_RTOL:g}"
     fig = fig_flick_deflection(shown, onset=result.get("onset_k_h", {}).get("ours"), note=note)
     save_figure(fig, out / "fig_flick_deflection.png", dpi=150)
     fig = fig_flick_trajectory(
@@ -179,6 +184,7 @@ def run(out: Path, quick: bool) -> dict:
     result.update(
         runs=summary,
         resolution=list(movie_run.resolution),
+        flick_rtol=None if quick else FLICK_RTOL,
         figures=figures,
         movies=[movie.name],
         note=(
