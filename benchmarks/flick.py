@@ -234,6 +234,15 @@ def _replace_section(path, header, lines):
     path.write_text(new)
 
 
+def _first_contact(model, path):
+    """(t, state) of the first saved state of a flick run (.npz of `ts`, `ys`) in which the
+    steric contact of `model` is active."""
+    d = np.load(path)
+    e = [float(contact_energy(model, D._x_of(model, jnp.asarray(y)))) for y in d["ys"]]
+    i = int(np.flatnonzero(np.asarray(e) > 0)[0])
+    return float(d["ts"][i]), jnp.asarray(d["ys"][i])
+
+
 def _end_distance(run, base):
     """Largest node distance (nm) between two runs' end states."""
     return 1e9 * float(np.max(np.linalg.norm(run["x_end"] - base["x_end"], axis=1)))
@@ -255,11 +264,7 @@ def main_compare_contact(args):
     window = args.window or 5e-4
     torque = 2000e-21
     load = os.getloadavg()[0]
-    d = np.load(args.contact)
-    probe = _swimmer(res, 0.25, torque, law=True)
-    e = [float(contact_energy(probe, D._x_of(probe, jnp.asarray(y)))) for y in d["ys"]]
-    i = int(np.flatnonzero(np.asarray(e) > 0)[0])
-    t0, y0 = float(d["ts"][i]), jnp.asarray(d["ys"][i])
+    t0, y0 = _first_contact(_swimmer(res, 0.25, torque, law=True), args.contact)
     ts = np.array([t0, t0 + window])
     runs = [
         _run_config(_swimmer(res, 0.25, torque, law=True, n_sub=q), ts, st, jac, lab, y0)
@@ -441,14 +446,12 @@ def main_profile(args):
     lines += profile_lines("Forward run, k_H = 1, state at 0.3 ms from a 2.9 deg tilt", p_fwd)
     if args.contact:
         flick = _swimmer(res, 0.25, torque, law=True)
-        d = np.load(args.contact)
-        e = [float(contact_energy(flick, D._x_of(flick, jnp.asarray(y)))) for y in d["ys"]]
-        i = int(np.flatnonzero(np.asarray(e) > 0)[0])
-        p_con = profile(flick, jnp.asarray(d["ys"][i]), float(d["ts"][i]), window, 11)
+        t_con, y_con = _first_contact(flick, args.contact)
+        p_con = profile(flick, y_con, t_con, window, 11)
         print("contact", p_con, flush=True)
         lines += profile_lines(
             f"Through contact, k_H = 0.25 flick from its first state in contact "
-            f"(t = {1e3 * float(d['ts'][i]):.1f} ms)",
+            f"(t = {1e3 * t_con:.1f} ms)",
             p_con,
         )
     else:

@@ -35,11 +35,9 @@ HERE = Path(__file__).resolve().parent
 
 
 def point(body_length, twist_ratio, res, bracket, k_tol):
-    hook = Hook()
-    hook = Hook(length=hook.length, radius=hook.radius, EI=hook.EI, GJ=twist_ratio * hook.EI)
     m = F.flick_swimmer(
         body=CellBody(length=body_length),
-        hook=hook,
+        hook=Hook(GJ=twist_ratio * Hook().EI),  # Table I length, radius and EI
         motor=Motor(2000e-21),
         n_hook=res[0],
         n_flagellum=res[1],
