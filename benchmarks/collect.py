@@ -24,6 +24,7 @@ ORDER = (
     "flick_floquet_onset_default",
     "flick_floquet_geometry",
     "flick_resolution",
+    "flick_steps",
     "sweep",
     "fit_recovery",
     "peers",

@@ -17,5 +17,6 @@ fi
 # the helix study runs by stages (long): python benchmarks/helix.py study|pitch|swimmer|body|report
 # the coupled onset studies (long, an onset search each): flick_onset_trace.py case|report,
 # flick_onset_direct.py, flick_floquet_resolution.py [--search], flick_floquet_geometry.py
-# (commands in their results files); the flick's resolution study: flick_resolution.py
+# (commands in their results files); the flick's resolution study: flick_resolution.py;
+# what sets the coupled stepper's step: flick_steps.py
 python benchmarks/collect.py

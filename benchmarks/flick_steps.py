@@ -1,0 +1,207 @@
+"""What sets the step of the coupled stepper (jaxflick.flick.simulate, ROS2).
+
+    python benchmarks/flick_steps.py [--resolution NH NF NB] [--window 4e-3] [--long 20e-3]
+
+The forward run at k_H = 1 from a 2.9 deg hook tilt (the run of benchmarks/flick.py), at the
+quick resolution by default:
+
+1. Steps and rejections over `--window` at rtol 1e-3 and 1e-4 with the rod's stretch and
+   shear stiffnesses EA, GA as in Table I, 10x softer and 10x stiffer: if the stiff
+   stretch/shear modes bounded the step, the step count would follow them (the question an
+   inextensible rod formulation answers).
+2. The step cap: `dt_max` 1e-4 s (the default) against none, over `--long`, with the speed,
+   motor rate and end state against a reference at rtol 1e-5.
+3. The error estimate of one trial step split by state component (body pose, motor angle,
+   hook and flagellum node positions, hook and flagellum frames), at the state reached after
+   half the window, for the mean accepted step there.
+
+Writes benchmarks/results_flick_steps.md.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import equinox as eqx  # noqa: E402
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+import jax.scipy.linalg as jsl  # noqa: E402
+import numpy as np  # noqa: E402
+
+import jaxflick  # noqa: E402, F401
+from jaxflick import flick as F  # noqa: E402
+from jaxflick.flick import _dynamics as D  # noqa: E402
+from jaxflick.params import HOOK_LENGTH, Motor  # noqa: E402
+from jaxflick.rod._stepper import GAMMA  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+K_H, TORQUE, TILT = 1.0, 2000e-21, 0.05
+
+
+def swimmer(res, stretch=1.0):
+    """The k_H = 1 forward-run swimmer with EA, GA scaled by `stretch`."""
+    model = F.flick_swimmer(
+        n_hook=res[0],
+        n_flagellum=res[1],
+        n_body=res[2],
+        motor=Motor(TORQUE),
+        hook_stiffness=F.ConstantStiffness(K_H * TORQUE * HOOK_LENGTH),
+    )
+    rod = model.rod
+    return eqx.tree_at(lambda m: (m.rod.EA, m.rod.GA), model, (rod.EA * stretch, rod.GA * stretch))
+
+
+def error_shares(model, t, v, h, rtol):
+    """Scaled error RMS of one ROS2 trial step of size h from (t, v), as `ros2_solve`
+    computes it, and each state group's share of its sum of squares."""
+    v = jnp.asarray(v)
+    mats = D._mats_of(model, v)
+    f0, ft, jm = D._derivs(model, t, v, mats, "coloured")
+    lu = jsl.lu_factor(jnp.eye(v.size) - GAMMA * h * jm)
+    k1 = jsl.lu_solve(lu, h * f0 + GAMMA * h**2 * ft)
+    f1 = D._rhs(model, t + h, v + k1, D._mats_of(model, v + k1))
+    k2 = jsl.lu_solve(lu, h * f1 - 2 * k1 - GAMMA * h**2 * ft)
+    ynew = v + 1.5 * k1 + 0.5 * k2
+    scale = D._atol(model, rtol) + rtol * jnp.maximum(jnp.abs(v), jnp.abs(ynew))
+    r = np.asarray(jsl.lu_solve(lu, 0.5 * (k1 + k2)) / scale)
+    n, nh = D._sizes(model), model.n_hook
+    p0 = 8 + 3 * n
+    groups = {
+        "body position": slice(0, 3),
+        "body orientation": slice(3, 7),
+        "motor angle": slice(7, 8),
+        "hook node positions": slice(8, 8 + 3 * nh),
+        "flagellum node positions": slice(8 + 3 * nh, p0),
+        "hook node frames": slice(p0, p0 + 4 * nh),
+        "flagellum node frames": slice(p0 + 4 * nh, None),
+    }
+    total = float(np.sum(r**2))
+    return float(np.sqrt(np.mean(r**2))), {
+        k: float(np.sum(r[s] ** 2)) / total for k, s in groups.items()
+    }
+
+
+def run(model, ts, rtol, dt_max=1e-4, state0=None):
+    sol = F.simulate(
+        model, ts, tilt=TILT, rtol=rtol, atol=rtol, dt_max=dt_max, max_steps=200_000,
+        state0=state0, chunk=ts.size - 1,
+    )  # fmt: skip
+    ys = sol.ys
+    half = ys.shape[0] // 2
+    span = (ts[-1] - ts[half]) if ys.shape[0] > 2 else np.nan  # two states: steps only
+    return dict(
+        steps=sol.num_steps,
+        rejected=sol.num_rejected,
+        wall=sol.wall_time,
+        turns=float(ys[-1, 7] - ys[0, 7]) / (2 * np.pi),
+        speed=float(np.linalg.norm(ys[-1, :3] - ys[half, :3])) / span,  # um/s, second half
+        rate=float(ys[-1, 7] - ys[half, 7]) / span / (2 * np.pi),  # Hz, second half
+        x_end=np.asarray(F.lab_rod(model, jnp.asarray(ys[-1]))[0]),
+        ys=ys,
+    )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--resolution", type=int, nargs=3, default=list(F.RESOLUTIONS["quick"]))
+    ap.add_argument("--window", type=float, default=4e-3, help="s, tables 1 and 3")
+    ap.add_argument("--long", type=float, default=20e-3, help="s, table 2")
+    args = ap.parse_args()
+    res = tuple(args.resolution)
+    ts = np.linspace(0.0, args.window, 5)
+    lines = [
+        "# What sets the coupled stepper's step (`python benchmarks/flick_steps.py`)",
+        "",
+        f"Forward run, k_H = {K_H}, {TORQUE * 1e21:.0f} pN nm, from a {np.degrees(TILT):.1f} deg "
+        f"hook tilt; resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; "
+        "ROS2 with the default (reuse) stepper and coloured Jacobian; rtol = atol.",
+        "",
+        f"**1. Stretch and shear stiffness** (first {args.window * 1e3:g} ms: the tilt's "
+        "transient, the hardest part of a forward run)",
+        "",
+        "| EA, GA | rtol | accepted steps | rejected | steps per motor turn |",
+        "|---|---|---|---|---|",
+    ]
+    base = swimmer(res)
+    mid, counts = None, {}
+    for stretch in (0.1, 1.0, 10.0):
+        model = base if stretch == 1.0 else swimmer(res, stretch)
+        for rtol in (1e-3, 1e-4):
+            r = run(model, ts, rtol)
+            print(f"EA, GA x {stretch}, rtol {rtol}: {r['steps']} ({r['rejected']})", flush=True)
+            lines.append(
+                f"| {stretch:g} x Table I | {rtol:g} | {r['steps']} | {r['rejected']} | "
+                f"{r['steps'] / r['turns']:.0f} |"
+            )
+            counts[stretch, rtol] = r["steps"]
+            if stretch == 1.0 and rtol == 1e-3:
+                mid = r
+    # 3. the error split at the state after half the window, mean step over the second half
+    t_mid, v_mid = ts[2], mid["ys"][2]
+    second = run(base, np.array([t_mid, ts[-1]]), 1e-3, state0=jnp.asarray(v_mid))
+    h = (ts[-1] - t_mid) / second["steps"]
+    rms, shares = error_shares(base, t_mid, v_mid, h, 1e-3)
+    # 2. the step cap over the long window against a tight reference
+    tl = np.linspace(0.0, args.long, 11)
+    ref = run(base, tl, 1e-5)
+    rows = [("rtol 1e-5, dt_max 1e-4 s (reference)", ref)]
+    for label, rtol, cap in (
+        ("rtol 1e-3, dt_max 1e-4 s (default)", 1e-3, 1e-4),
+        ("rtol 1e-3, no dt_max", 1e-3, np.inf),
+        ("rtol 1e-4, dt_max 1e-4 s", 1e-4, 1e-4),
+        ("rtol 1e-4, no dt_max", 1e-4, np.inf),
+    ):
+        rows.append((label, run(base, tl, rtol, dt_max=min(cap, 1.0))))
+        print(label, rows[-1][1]["steps"], flush=True)
+    lines += [
+        "",
+        "Step count against Table I's EA, GA: "
+        + "; ".join(
+            f"rtol {rt:g}: {counts[0.1, rt] / counts[1.0, rt] - 1:+.0%} at 0.1 x, "
+            f"{counts[10.0, rt] / counts[1.0, rt] - 1:+.0%} at 10 x"
+            for rt in (1e-3, 1e-4)
+        )
+        + " (a step bounded by the stretch and shear modes, whose rates are proportional to EA "
+        "and GA in this overdamped rod, would shrink 10x at 10 x; the W-method is L-stable and "
+        "its error estimate filtered, W^-1 e).",
+        "",
+        f"**2. The step cap** (`dt_max`), {args.long * 1e3:g} ms; speed and motor rate over "
+        "the second half",
+        "",
+        "| setting | accepted steps | rejected | steps per motor turn | speed (um/s) | "
+        "motor rate (Hz) | speed vs reference | motor rate vs reference | "
+        "max node distance to the reference at the end (nm) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for label, r in rows:
+        d = 1e9 * float(np.max(np.linalg.norm(r["x_end"] - ref["x_end"], axis=1)))
+        lines.append(
+            f"| {label} | {r['steps']} | {r['rejected']} | {r['steps'] / r['turns']:.0f} | "
+            f"{r['speed']:.4f} | {r['rate']:.2f} | {r['speed'] / ref['speed'] - 1:+.1e} | "
+            f"{r['rate'] / ref['rate'] - 1:+.1e} | {d:.1f} |"
+        )
+    lines += [
+        "",
+        f"**3. The error estimate of one trial step by state component** (state at "
+        f"t = {t_mid * 1e3:g} ms, h = {h * 1e6:.1f} us = the mean accepted step from there at "
+        f"rtol 1e-3; scaled error RMS {rms:.2f})",
+        "",
+        "| state component | share of the scaled error's sum of squares |",
+        "|---|---|",
+    ]
+    lines += [f"| {k} | {v:.3f} |" for k, v in shares.items()]
+    top = max(shares, key=shares.get)
+    lines += ["", f"Largest share: {top} ({shares[top]:.0%}).", ""]
+    (HERE / "results_flick_steps.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    jax.config.update("jax_enable_x64", True)
+    main()
