@@ -14,7 +14,8 @@ def fig_flick_deflection(
     """Deflection angle (deg; flagellum or hook, `ylabel`) against time for several k_H.
 
     **Arguments:** `runs` list of dicts with `k_h`, `ts` (s), `angle` (deg), optional `label`;
-    `k_star` (the linearized model's k_H*), `onset` (the full model's onset k_H), `note`.
+    `k_star` (the linearized model's k_H*), `onset` (the onset k_H estimated from the
+    growth rates of these runs), `note`.
     **Returns:** `Figure`.
     """
     fig = Figure(figsize=(5.4, 3.8), constrained_layout=True)
@@ -32,7 +33,7 @@ def fig_flick_deflection(
     if k_star is not None:
         title += f"\nlinearized $k_H^*$ = {k_star:.3f}"
     if onset is not None and np.isfinite(onset):
-        title += f", full-model onset $k_H$ = {onset:.3f}"
+        title += f"\ngrowth-rate onset of these runs $k_H$ = {onset:.3f}"
     ax.set_title(title, fontsize=8)
     ax.legend(fontsize=7)
     if note:

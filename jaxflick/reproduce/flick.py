@@ -4,7 +4,8 @@ Runs `jaxflick.flick.run_flick` (torque-speed motor law, steric contact, runs en
 rod leaves the model's validity). Full mode:
 - onset: k_H = 0.35, 0.45, 0.55, 0.7 for 15 ms each (~17 revolutions) from a 2.9 deg hook
   tilt, the growth rate of the hook-deflection amplitude of each and the onset k_H where it
-  changes sign (compared with the linearized k_H*);
+  changes sign (rtol 1e-3, whose damping of the growing mode puts it well below the Floquet
+  onset k_H** of the `flick-floquet` stage; kept as the transient-based estimate);
 - flicks: k_H = 0.25 (15 ms) and 0.3 (20 ms) from a 17 deg hook tilt at the default
   resolution and rtol 1e-4 (converged: `FLICK_RESOLUTION`, `FLICK_RTOL`), with the first
   time the flagellum deflection reaches 60 deg and the body's reorientation then;
@@ -87,8 +88,8 @@ def run(out: Path, quick: bool) -> dict:
         fig = fig_flick_deflection(
             onset_shown,
             onset=k_on,
-            note="15 ms from a 2.9 deg hook tilt, resolution (hook, flagellum, body) = "
-            f"{r.resolution}",
+            note=f"15 ms from a 2.9 deg tilt, (hook, flagellum, body) = {r.resolution}, "
+            "rtol 1e-3: damps the growing mode",
             ylabel="hook deflection (deg)",
         )
         save_figure(fig, out / "fig_flick_onset.png", dpi=150)
@@ -99,7 +100,9 @@ def run(out: Path, quick: bool) -> dict:
                 "onset of growth of the hook deflection amplitude in the coupled model "
                 "(flexible hook and flagellum, body interaction; 15 ms runs at k_H = "
                 + ", ".join(f"{k:g}" for k in rates)
-                + ", sign change interpolated) vs the paper's linearized k_H*"
+                + ", rtol 1e-3, sign change interpolated) vs the paper's linearized k_H*; "
+                "the step control damps the growing mode, so this lies well below the "
+                "Floquet onset (coupled_kh_star, flick-floquet stage)"
             ),
         )
 
@@ -167,7 +170,7 @@ def run(out: Path, quick: bool) -> dict:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
     else:
         note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt, rtol {FLICK_RTOL:g}"
-    fig = fig_flick_deflection(shown, onset=result.get("onset_k_h", {}).get("ours"), note=note)
+    fig = fig_flick_deflection(shown, note=note)
     save_figure(fig, out / "fig_flick_deflection.png", dpi=150)
     fig = fig_flick_trajectory(
         movie_run.centre,
