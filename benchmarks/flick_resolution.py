@@ -1,6 +1,7 @@
 """Resolution study of the flick itself (jaxflick.flick.run_flick).
 
     python benchmarks/flick_resolution.py [--resolution NH NF NB ...] [--rtol R]
+                                          [--stepper reuse|ros34pw2]
     python benchmarks/flick_resolution.py --report
 
 The flick of the `flick` stage (k_H = 0.25 from a 17 deg hook tilt, 15 ms, the default
@@ -11,7 +12,8 @@ the largest hook and flagellum deflections, and the body's reorientation at the 
 Default resolutions: the quick one (20/12/100), then one change at a time from the default
 (20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40 (80 on request). The change
 of each number is given against the next finer resolution of the same family, and with
-runs at a second `--rtol` (merged from the .json), against the tighter step control. Writes
+runs at a second `--rtol` (merged from the .json), against the tighter step control, and with
+runs of the third-order stepper (`--stepper ros34pw2`), against ROS2 at the same rtol. Writes
 results_flick_resolution.json after every run, results_flick_resolution.md at the end, and
 `--save-quick` (ts, ys of the quick run: the contact profile's input,
 `benchmarks/flick.py --profile --contact`).
@@ -44,6 +46,7 @@ PAIRS = (
     ("hook", (40, 30, 200), (80, 30, 200)),
     ("quick -> default", (20, 12, 100), (20, 30, 200)),
 )
+NAMES = {"reuse": "ROS2", "ros34pw2": "ROS34PW2"}
 METRICS = (
     ("flick_time_ms", "flick time (ms)"),
     ("max_hook_deg", "largest hook deflection (deg)"),
@@ -64,7 +67,7 @@ def crossing(ts, y, level):
     return float(ts[i - 1] + f * (ts[i] - ts[i - 1]))
 
 
-def one(res, rtol, save):
+def one(res, rtol, save, stepper="reuse"):
     t0 = time.perf_counter()
     r = F.run_flick(
         K_H,
@@ -73,6 +76,7 @@ def one(res, rtol, save):
         resolution=res,
         tilt=TILT,
         rtol=rtol,
+        stepper=stepper,
         progress=True,
     )
     t_flick = crossing(r.ts, r.flagellum_angle, 60.0)
@@ -82,6 +86,7 @@ def one(res, rtol, save):
     return dict(
         resolution=list(res),
         rtol=rtol,
+        stepper=stepper,
         flick_time_ms=1e3 * t_flick,
         max_hook_deg=float(np.max(r.hook_angle)),
         max_flagellum_deg=float(np.max(r.flagellum_angle)),
@@ -102,6 +107,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, nargs=3, action="append", default=None)
     ap.add_argument("--rtol", type=float, default=1e-3)
+    ap.add_argument("--stepper", choices=("reuse", "ros34pw2"), default="reuse")
     ap.add_argument("--save-quick", default="/tmp/flick_quick.npz", help="ts, ys of 20/12/100")
     ap.add_argument("--report", action="store_true", help="only the .md from the .json")
     args = ap.parse_args()
@@ -109,10 +115,10 @@ def main():
     load = os.getloadavg()[0]
     path = HERE / "results_flick_resolution.json"
     old = json.loads(path.read_text()) if path.exists() else {"rows": []}
-    rows = {(_key(r["resolution"]), r["rtol"]): r for r in old["rows"]}
+    rows = {(_key(r["resolution"]), r["rtol"], r.get("stepper", "reuse")): r for r in old["rows"]}
     for res in todo:
-        row = one(res, args.rtol, args.save_quick)
-        rows[(_key(res), args.rtol)] = row
+        row = one(res, args.rtol, args.save_quick, args.stepper)
+        rows[(_key(res), args.rtol, args.stepper)] = row
         print(json.dumps(row), flush=True)
         path.write_text(json.dumps({"rows": list(rows.values())}, indent=1))
     lines = [
@@ -125,16 +131,17 @@ def main():
         "time: the flagellum deflection first at 60 deg (interpolated); the largest "
         "deflections over the run; the body's reorientation at the flick. A run ends at its "
         "duration or where the rod leaves the model (`hook_contact`). rtol: the step "
-        "control (rtol = atol).",
+        "control (rtol = atol); stepper: ROS2 (`reuse`, the default) or the third-order "
+        "W-method ROS34PW2.",
         "",
-        "| hook/flagellum/body | rtol | flick time (ms) | largest hook deflection (deg) | "
-        "largest flagellum deflection (deg) | reorientation at the flick (deg) | run ends (ms) "
-        "| steps | wall (min) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| hook/flagellum/body | stepper | rtol | flick time (ms) | "
+        "largest hook deflection (deg) | largest flagellum deflection (deg) | "
+        "reorientation at the flick (deg) | run ends (ms) | steps | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (k, rt), r in sorted(rows.items(), key=lambda kv: (-kv[0][1], kv[0][0])):
+    for (k, rt, st), r in sorted(rows.items(), key=lambda kv: (kv[0][2], -kv[0][1], kv[0][0])):
         lines.append(
-            f"| {k} | {rt:g} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
+            f"| {k} | {NAMES[st]} | {rt:g} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
             f"{r['max_flagellum_deg']:.1f} | {r['reorientation_deg']:.1f} | "
             f"{r['end_ms']:.1f}{' (left the model)' if r['stopped'] else ''} | {r['steps']} | "
             f"{r['wall_s'] / 60:.1f} |"
@@ -147,21 +154,28 @@ def main():
         "| family | coarse -> fine | " + " | ".join(t for _, t in METRICS) + " |",
         "|---|---|" + "---|" * len(METRICS),
     ]
-    rtols = sorted({rt for _, rt in rows}, reverse=True)
-    pairs = [(f, (_key(a), rt), (_key(b), rt)) for f, a, b in PAIRS for rt in rtols]
+    rtols = sorted({rt for _, rt, _ in rows}, reverse=True)
+    keys = sorted({k for k, _, _ in rows})
+    ros2 = "reuse"
+    pairs = [(f, (_key(a), rt, ros2), (_key(b), rt, ros2)) for f, a, b in PAIRS for rt in rtols]
     pairs += [
-        ("step control", (k, a), (k, b))
-        for k in sorted({k for k, _ in rows})
+        ("step control", (k, a, ros2), (k, b, ros2))
+        for k in keys
         for i, a in enumerate(rtols)
         for b in rtols[i + 1 :]
     ]
-    for fam, (ka, ra_t), (kb, rb_t) in pairs:
-        ra, rb = rows.get((ka, ra_t)), rows.get((kb, rb_t))
+    pairs += [("stepper", (k, rt, ros2), (k, rt, "ros34pw2")) for k in keys for rt in rtols]
+    for fam, a, b in pairs:
+        ra, rb = rows.get(a), rows.get(b)
         if ra is None or rb is None:
             continue
         cells = [f"{100 * (rb[m] / ra[m] - 1):+.1f}%" for m, _ in METRICS]
-        what = f"{ka} -> {kb}" if ka != kb else f"{ka}: rtol {ra_t:g} -> {rb_t:g}"
-        what += f" (rtol {ra_t:g})" if ka != kb else ""
+        if fam == "stepper":
+            what = f"{a[0]}, rtol {a[1]:g}: ROS2 -> ROS34PW2"
+        elif a[0] != b[0]:
+            what = f"{a[0]} -> {b[0]} (rtol {a[1]:g})"
+        else:
+            what = f"{a[0]}: rtol {a[1]:g} -> {b[1]:g}"
         lines.append(f"| {fam} | {what} | " + " | ".join(cells) + " |")
     (HERE / "results_flick_resolution.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -1,6 +1,7 @@
 """What sets the step of the coupled stepper (jaxflick.flick.simulate, ROS2).
 
     python benchmarks/flick_steps.py [--resolution NH NF NB] [--window 4e-3] [--long 20e-3]
+    python benchmarks/flick_steps.py --methods [--resolution NH NF NB]
 
 The forward run at k_H = 1 from a 2.9 deg hook tilt (the run of benchmarks/flick.py), at the
 quick resolution by default:
@@ -15,7 +16,15 @@ quick resolution by default:
    hook and flagellum node positions, hook and flagellum frames), at the state reached after
    half the window, for the mean accepted step there.
 
-Writes benchmarks/results_flick_steps.md.
+4. `--methods`: the second-order ROS2 (`stepper="reuse"`, the default) against the
+   third-order W-method ROS34PW2 (`stepper="ros34pw2"`) at rtol 1e-3, 1e-4, 1e-5, each
+   against a ROS34PW2 reference at rtol 1e-7: steps, wall time (compilation apart) and the
+   end state's error, for the forward run over `--window` and through contact (the k_H =
+   0.25 flick of the `flick` stage from a 17 deg tilt with the default motor law, over 0.5
+   ms from its first state with the steric contact active, found by a ROS2 run at rtol
+   1e-3 saved every 0.1 ms).
+
+Writes benchmarks/results_flick_steps.md (`--methods`: its own section).
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
 import argparse  # noqa: E402
+import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import equinox as eqx  # noqa: E402
@@ -33,25 +43,29 @@ import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 import jax.scipy.linalg as jsl  # noqa: E402
 import numpy as np  # noqa: E402
+from flick import _replace_section  # noqa: E402
 
 import jaxflick  # noqa: E402, F401
 from jaxflick import flick as F  # noqa: E402
 from jaxflick.flick import _dynamics as D  # noqa: E402
+from jaxflick.flick._model import contact_energy  # noqa: E402
 from jaxflick.params import HOOK_LENGTH, Motor  # noqa: E402
 from jaxflick.rod._stepper import GAMMA  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 K_H, TORQUE, TILT = 1.0, 2000e-21, 0.05
+METHODS_HEADER = "## ROS2 against ROS34PW2"
 
 
-def swimmer(res, stretch=1.0):
-    """The k_H = 1 forward-run swimmer with EA, GA scaled by `stretch`."""
+def swimmer(res, stretch=1.0, k_h=K_H, motor=None):
+    """The forward-run swimmer (k_H, `motor`: default constant torque) with EA, GA scaled by
+    `stretch`."""
     model = F.flick_swimmer(
         n_hook=res[0],
         n_flagellum=res[1],
         n_body=res[2],
-        motor=Motor(TORQUE),
-        hook_stiffness=F.ConstantStiffness(K_H * TORQUE * HOOK_LENGTH),
+        motor=Motor(TORQUE) if motor is None else motor,
+        hook_stiffness=F.ConstantStiffness(k_h * TORQUE * HOOK_LENGTH),
     )
     rod = model.rod
     return eqx.tree_at(lambda m: (m.rod.EA, m.rod.GA), model, (rod.EA * stretch, rod.GA * stretch))
@@ -107,12 +121,98 @@ def run(model, ts, rtol, dt_max=1e-4, state0=None):
     )
 
 
+def method_rows(model, ts, state0=None, tilt=TILT):
+    """(label, steps, rejected, wall s, compile s, end error nm) of ROS2 and ROS34PW2 runs
+    over `ts` against a ROS34PW2 reference at rtol 1e-7."""
+    runs = (("ROS34PW2", "ros34pw2", 1e-7),) + tuple(
+        (name, stepper, rtol)
+        for rtol in (1e-3, 1e-4, 1e-5)
+        for name, stepper in (("ROS2", "reuse"), ("ROS34PW2", "ros34pw2"))
+    )
+    tiny = ts[0] + (ts - ts[0]) * 1e-6  # the same program over a negligible window
+    rows, ref = [], None
+    for name, stepper, rtol in runs:
+        kw = dict(state0=state0, tilt=tilt, rtol=rtol, atol=rtol, stepper=stepper,
+                  chunk=ts.size - 1, max_steps=400_000)  # fmt: skip
+        t0 = time.perf_counter()
+        F.simulate(model, tiny, **kw)
+        compile_s = time.perf_counter() - t0
+        sol = F.simulate(model, ts, **kw)
+        x = np.asarray(F.lab_rod(model, jnp.asarray(sol.ys[-1]))[0])
+        ref = x if ref is None else ref
+        err = 1e9 * float(np.max(np.linalg.norm(x - ref, axis=1)))
+        label = f"{name}, rtol {rtol:g}" + (" (reference)" if len(rows) == 0 else "")
+        rows.append((label, sol.num_steps, sol.num_rejected, sol.wall_time, compile_s, err))
+        print(rows[-1], flush=True)
+    return rows
+
+
+def equal_accuracy(rows):
+    """One sentence: ROS2 at rtol 1e-5 against the cheapest ROS34PW2 run at least as accurate."""
+    ros2 = next(r for r in rows if r[0] == "ROS2, rtol 1e-05")
+    w3 = [r for r in rows[1:] if r[0].startswith("ROS34PW2") and r[5] <= ros2[5]]
+    if not w3:
+        return f"No ROS34PW2 run is as accurate as ROS2 at rtol 1e-5 ({ros2[5]:.2f} nm)."
+    best = min(w3, key=lambda r: r[3])
+    return (
+        f"At ROS2's accuracy at rtol 1e-5 ({ros2[5]:.2f} nm, {ros2[3]:.1f} s), the cheapest "
+        f"ROS34PW2 run at least as accurate ({best[0]}: {best[5]:.2f} nm) takes "
+        f"{best[3]:.1f} s: {ros2[3] / best[3]:.1f}x less wall time."
+    )
+
+
+def main_methods(args):
+    res = tuple(args.resolution)
+    forward = swimmer(res)
+    law = Motor(TORQUE, knee_hz=1700.0, zero_hz=3400.0)  # run_flick's default motor
+    flicker = swimmer(res, k_h=0.25, motor=law)
+    ts = np.arange(0.0, 15e-3 + 1e-9, 1e-4)
+
+    def touching(t, v):
+        return float(contact_energy(flicker, D._x_of(flicker, v))) > 0
+
+    pre = F.simulate(flicker, ts, tilt=0.3, rtol=1e-3, atol=1e-3, chunk=10, stop=touching)
+    if not np.isfinite(pre.stop_time):
+        raise RuntimeError("the k_H = 0.25 flick never touched within 15 ms")
+    t_c, v_c = pre.stop_time, jnp.asarray(pre.ys[-1])
+    cases = (
+        (f"forward run (k_H = {K_H}, from a {np.degrees(TILT):.1f} deg tilt, first "
+         f"{args.window * 1e3:g} ms)", forward, np.linspace(0.0, args.window, 5), None),
+        (f"through contact (k_H = 0.25 flick, 0.5 ms from its first contact state, t = "
+         f"{t_c * 1e3:.1f} ms)", flicker, np.linspace(t_c, t_c + 5e-4, 6), v_c),
+    )  # fmt: skip
+    lines = [
+        METHODS_HEADER + " (`python benchmarks/flick_steps.py --methods`)",
+        "",
+        f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; rtol = "
+        "atol; the error is the largest node distance (lab frame) at the end to the "
+        "reference's; wall times compilation apart, on 2 shared cores (compare within a table).",
+    ]
+    for title, model, ts_, v0 in cases:
+        rows = method_rows(model, ts_, v0)
+        lines += [
+            "",
+            f"**{title}**",
+            "",
+            "| stepper | accepted steps | rejected | wall (s) | compile (s) | "
+            "error at the end (nm) |",
+            "|---|---|---|---|---|---|",
+        ]
+        lines += [f"| {a} | {b} | {c} | {d:.1f} | {e:.1f} | {f:.2f} |" for a, b, c, d, e, f in rows]
+        lines += ["", equal_accuracy(rows)]
+    _replace_section(HERE / "results_flick_steps.md", METHODS_HEADER, lines)
+    print("\n".join(lines))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, nargs=3, default=list(F.RESOLUTIONS["quick"]))
     ap.add_argument("--window", type=float, default=4e-3, help="s, tables 1 and 3")
     ap.add_argument("--long", type=float, default=20e-3, help="s, table 2")
+    ap.add_argument("--methods", action="store_true", help="ROS2 against ROS34PW2 (4.)")
     args = ap.parse_args()
+    if args.methods:
+        return main_methods(args)
     res = tuple(args.resolution)
     ts = np.linspace(0.0, args.window, 5)
     lines = [
@@ -198,7 +298,10 @@ def main():
     lines += [f"| {k} | {v:.3f} |" for k, v in shares.items()]
     top = max(shares, key=shares.get)
     lines += ["", f"Largest share: {top} ({shares[top]:.0%}).", ""]
-    (HERE / "results_flick_steps.md").write_text("\n".join(lines))
+    path = HERE / "results_flick_steps.md"
+    kept = path.read_text().split(METHODS_HEADER, 1) if path.exists() else [""]
+    tail = METHODS_HEADER + kept[1] if len(kept) == 2 else ""
+    path.write_text("\n".join(lines) + ("\n" + tail if tail else ""))
     print("\n".join(lines))
 
 

@@ -199,6 +199,8 @@ def test_bad_input():
     for bad in (0.0, 0.5):
         with pytest.raises(ValueError, match="rtol"):
             F.run_flick(0.5, rtol=bad)
+    with pytest.raises(ValueError, match="stepper"):
+        F.run_flick(0.5, stepper="baseline")
     small = F.flick_swimmer(n_hook=2, n_flagellum=4, n_body=60)
     with pytest.raises(ValueError, match="stepper"):
         F.simulate(small, [0.0, 1e-6], stepper="rk4")

@@ -197,6 +197,32 @@ def test_short_run_keeps_force_and_torque_balance(short_runs):
     assert np.max(hook_angle) < 6.0
 
 
+def test_third_order_stepper_follows_the_converged_trajectory(short_runs):
+    """`stepper="ros34pw2"` (third-order W-method, matrices at every stage) against ROS2 at
+    rtol 1e-7 (the reference) from the Table I run's state at 0.3 ms over 0.3 ms (hook 6,
+    flagellum 12, body 60, saved every 23 us): at rtol 1e-4 and 1e-5 it ends within 0.05 nm
+    of the reference (measured 0.009), where ROS2 ends 1.0 nm off at 1e-4 and 0.1 nm at 1e-5
+    (bounds 3 and 0.5 nm), and at rtol 1e-4 it takes fewer steps than ROS2 (measured 18
+    against 54)."""
+    m, sol = short_runs["soft"], short_runs["soft_sol"]
+    ts = np.linspace(SHORT_TS[3], 2 * SHORT_TS[3], SHORT_TS.size)
+    kw = dict(state0=jnp.asarray(sol.ys[3]), chunk=ts.size - 1, max_steps=100_000)
+
+    def run(stepper, rtol):
+        out = F.simulate(m, ts, stepper=stepper, rtol=rtol, atol=rtol, **kw)
+        return np.asarray(F.lab_rod(m, jnp.asarray(out.ys[-1]))[0]), out.num_steps
+
+    ref, _ = run("reuse", 1e-7)
+    dist = {}
+    for stepper, rtol in (("ros34pw2", 1e-5), ("reuse", 1e-5), ("ros34pw2", 1e-4), ("reuse", 1e-4)):
+        x, steps = run(stepper, rtol)
+        dist[stepper, rtol] = (1e9 * np.max(np.linalg.norm(x - ref, axis=1)), steps)
+    print(dist)
+    assert dist["ros34pw2", 1e-5][0] < 0.05 and dist["ros34pw2", 1e-4][0] < 0.05
+    assert dist["reuse", 1e-5][0] < 0.5 and dist["reuse", 1e-4][0] < 3.0
+    assert dist["ros34pw2", 1e-4][1] < dist["reuse", 1e-4][1]
+
+
 @pytest.mark.validation
 def test_stiff_hook_and_flagellum_swim_as_the_rigid_swimmer():
     """Hook and flagellum 100x stiffer than Table I in EI and GJ (Table I EA, GA), hook 10,

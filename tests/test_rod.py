@@ -147,8 +147,8 @@ def test_stiff_rod_rotates_rigidly_with_rigid_resistance(helix10, coupling):
 
 @pytest.mark.validation
 def test_implicit_matches_explicit_euler(helix10, coupling):
-    """ROS2 vs forward Euler, dt = 4e-9 s (stability limit 2/|lambda_max| ~ 6.4e-9 s for N =
-    10), over 1e-4 s (1/100 revolution)."""
+    """ROS2 and ROS34PW2 vs forward Euler, dt = 4e-9 s (stability limit 2/|lambda_max| ~
+    6.4e-9 s for N = 10), over 1e-4 s (1/100 revolution)."""
     base = _prec(OMEGA, 0.3, OMEGA / 5)
     t1 = 1e-4
     eul = R.simulate_euler(helix10, coupling, base, 0.0, 4e-9, 25_000)
@@ -162,6 +162,11 @@ def test_implicit_matches_explicit_euler(helix10, coupling):
     )
     assert defl > 1e-10
     assert diff < 1e-2 * defl
+    w3 = R.simulate(helix10, coupling, base, jnp.array([0.0, t1]), rtol=1e-6, atol=1e-7,
+                    solver="ros34pw2")  # fmt: skip
+    diff3 = float(jnp.max(jnp.linalg.norm(w3.x[-1] - eul.x[-1], axis=1)))
+    print(f"|ROS34PW2 - Euler| {diff3:.3e} m in {int(w3.num_steps)} steps")
+    assert diff3 < 1e-2 * defl
 
 
 def test_step_is_set_by_the_motion(helix10, coupling):

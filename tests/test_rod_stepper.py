@@ -1,4 +1,4 @@
-"""The rod's linearly implicit stepper (jaxflick.rod.ros2_solve): second order with lagged
+"""The rod's linearly implicit stepper (jaxflick.rod.rosenbrock_solve): second order with lagged
 auxiliary matrices."""
 
 import jax
@@ -10,7 +10,7 @@ from jaxflick import rod as R
 
 
 def test_ros2_with_lagged_aux_is_second_order():
-    """`ros2_solve` with `aux` (state-dependent data of f evaluated at the stage point and
+    """`rosenbrock_solve` with `aux` (state-dependent data of f evaluated at the stage point and
     reused at the next step) on y' = -a(y) y, a(y) = 1 + y^2 (closed form: y^2 = c e^{-2t} /
     (1 - c e^{-2t}), c = y0^2 / (1 + y0^2)) with fixed steps: errors fall 4x per halving
     (fitted order within 0.3 of 2), as without the lag."""
@@ -27,7 +27,7 @@ def test_ros2_with_lagged_aux_is_second_order():
         ts = jnp.asarray([1.0])
         kw = dict(rtol=1e3, atol=1e3, dt0=h, dt_max=h, max_steps=10_000)
         if lagged:
-            ys, _ = R.ros2_solve(
+            ys, _ = R.rosenbrock_solve(
                 lambda t, y, a: -a * y,
                 0.0,
                 jnp.array([1.0]),
@@ -37,7 +37,9 @@ def test_ros2_with_lagged_aux_is_second_order():
                 **kw,
             )
         else:
-            ys, _ = R.ros2_solve(lambda t, y: -(1 + y**2) * y, 0.0, jnp.array([1.0]), ts, **kw)
+            ys, _ = R.rosenbrock_solve(
+                lambda t, y: -(1 + y**2) * y, 0.0, jnp.array([1.0]), ts, **kw
+            )
         return ys[-1, 0]
 
     hs = np.array([0.1, 0.05, 0.025])
@@ -47,3 +49,84 @@ def test_ros2_with_lagged_aux_is_second_order():
         order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
         print(name, errs, "order", order)
         assert abs(order - 2.0) < 0.3
+
+
+def _forced_decay(t, y0=2.0):
+    """y' = -y + cos t: y = (cos t + sin t) / 2 + (y0 - 1/2) e^{-t}."""
+    return 0.5 * (np.cos(t) + np.sin(t)) + (y0 - 0.5) * np.exp(-t)
+
+
+def test_ros34pw2_is_third_order_for_any_jacobian():
+    """ROS34PW2 with fixed steps on y' = -y (1 + y^2 / 4) + cos t (non-autonomous, f_t used;
+    reference: ROS34PW2 at h / 16 against the linear case's closed form checked below) and
+    on y' = -y + cos t (closed form `_forced_decay`): errors fall 8x per halving (fitted
+    order within 0.3 of 3) with the exact Jacobian and with W-method Jacobians (0 and 2x the
+    exact one); ROS2 on the same problem is second order."""
+    kw = dict(rtol=1e3, atol=1e3, max_steps=10_000)
+    ts = jnp.asarray([2.0])
+
+    def run(h, scale, method, nonlinear):
+        def f(t, y):
+            return -y * (1 + nonlinear * y**2 / 4) + jnp.cos(t)
+
+        def jac(t, y):
+            return scale * jax.jacfwd(f, argnums=1)(t, y)
+
+        ys, _ = R.rosenbrock_solve(
+            f, 0.0, jnp.array([2.0]), ts, dt0=h, dt_max=h, jac=jac, method=method, **kw
+        )
+        return ys[-1, 0]
+
+    solve = jax.jit(run, static_argnums=(1, 2, 3))
+    for nonlinear in (0.0, 1.0):
+        for method, scale, want in (
+            ("ros34pw2", 1.0, 3.0),
+            ("ros34pw2", 0.0, 3.0),
+            ("ros34pw2", 2.0, 3.0),
+            ("ros2", 1.0, 2.0),
+        ):
+            # steps in each method's asymptotic range (ROS2's error constant is larger)
+            hs = np.array([0.1, 0.05, 0.025]) / (2 if method == "ros2" else 1)
+            if nonlinear:
+                exact = float(solve(jnp.asarray(0.025 / 16), 1.0, "ros34pw2", nonlinear))
+            else:
+                exact = _forced_decay(2.0)
+            errs = np.array([abs(float(solve(jnp.asarray(h), scale, method, nonlinear)) - exact)
+                             for h in hs])  # fmt: skip
+            order = np.polyfit(np.log(hs), np.log(errs), 1)[0]
+            print(method, scale, nonlinear, errs, "order", order)
+            assert abs(order - want) < 0.3, (method, scale, nonlinear, order)
+
+
+def test_ros34pw2_adaptive_on_a_stiff_problem_and_with_aux():
+    """y' = -1e8 (y - cos t) - sin t, y(0) = 1 (exact y = cos t; stiffness 1e8): adaptive
+    ROS34PW2 at rtol = atol = 1e-6 over [0, 3] is L-stable (steps set by accuracy, not by
+    the 1e-8 s time scale: < 200 steps) and accurate (1e-5); the same run with f's
+    coefficient passed through `aux` (evaluated at every stage point) gives the same states
+    to 1e-12; a bad `method` is refused by name."""
+    lam = 1e8
+    ts = jnp.linspace(0.5, 3.0, 6)
+    kw = dict(rtol=1e-6, atol=1e-6, dt0=1e-3, method="ros34pw2")
+    ys, st = R.rosenbrock_solve(
+        lambda t, y: -lam * (y - jnp.cos(t)) - jnp.sin(t), 0.0, jnp.array([1.0]), ts, **kw
+    )
+    assert int(st["accepted"]) < 200
+    np.testing.assert_allclose(np.asarray(ys[:, 0]), np.cos(np.asarray(ts)), atol=1e-5)
+    ya, _ = R.rosenbrock_solve(
+        lambda t, y, a: -a * (y - jnp.cos(t)) - jnp.sin(t),
+        0.0,
+        jnp.array([1.0]),
+        ts,
+        aux=lambda y: lam + 0.0 * y[0],
+        derivs=lambda t, y, a: (-a * (y - jnp.cos(t)) - jnp.sin(t),
+                                -a * jnp.sin(t) - jnp.cos(t) + 0 * y, jnp.diag(-a + 0 * y)),
+        **kw,
+    )  # fmt: skip
+    np.testing.assert_allclose(np.asarray(ya), np.asarray(ys), rtol=0, atol=1e-12)
+    try:
+        R.rosenbrock_solve(lambda t, y: -y, 0.0, jnp.array([1.0]), ts, rtol=1e-3, atol=1e-3,
+                           dt0=1e-3, method="ros3")  # fmt: skip
+    except ValueError as err:
+        assert "method" in str(err) and "ros34pw2" in str(err)
+    else:
+        raise AssertionError("method='ros3' accepted")

@@ -64,6 +64,13 @@ def register(subparsers):
         "mode less, so the flick comes earlier (about 10% at 1e-4 for k_H = 0.25)",
     )
     p.add_argument(
+        "--stepper",
+        choices=("reuse", "ros34pw2"),
+        default="reuse",
+        help="time stepper: reuse (ROS2, second order; default) or ros34pw2 (third-order "
+        "W-method: fewer, costlier steps, faster at tight rtol such as 1e-4)",
+    )
+    p.add_argument(
         "--motor-torque",
         type=float,
         default=2000.0,
@@ -142,6 +149,7 @@ def _main(args: argparse.Namespace) -> int:
         body=body,
         resolution=args.resolution,
         rtol=args.rtol,
+        stepper=args.stepper,
         progress=True,
         cache=not args.no_cache,
     )

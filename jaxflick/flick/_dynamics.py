@@ -15,9 +15,10 @@ At each instant, in body axes (`_model` module doc), with L_e the elastic loads 
   motor torque on the hook base:  e_w . l_0 - e_w . m_0^elastic = T(psi_dot)   (1)
 with e_w = (0, 0, 0, 1, 0, 0) and T the motor's torque-speed law (`FlickSwimmer.motor_torque_at`;
 constant by default, as the paper). Then [u; w] = G xi + M_eff L for all nodes.
-Time stepping: the ROS2 W-method of `jaxflick.rod.ros2_solve` with the hydrodynamic matrices
-frozen in the Jacobian; by default the matrices are evaluated once per attempted step (at
-its stage point) and reused at the start of the next step (`simulate`'s `stepper`).
+Time stepping: the W-methods of `jaxflick.rod.rosenbrock_solve` with the hydrodynamic
+matrices frozen in the Jacobian: by default ROS2, the matrices evaluated once per attempted
+step (at its stage point) and reused at the start of the next step; or the third-order
+ROS34PW2, the matrices at every stage (`simulate`'s `stepper`).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ import numpy as np
 
 from .._validate import check_range
 from ..geometry import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
-from ..rod import ros2_solve
+from ..rod import rosenbrock_solve
 from ..stokes import rigid_modes
 from ._model import (
     FlickSwimmer,
@@ -348,7 +349,7 @@ def _atol(model, atol):
 
 
 #: time steppers of `simulate`
-STEPPERS = ("reuse", "baseline")
+STEPPERS = ("reuse", "baseline", "ros34pw2")
 
 
 @eqx.filter_jit
@@ -361,13 +362,14 @@ def _integrate(
             lambda t, v: _derivs(model, t, v, None, jacobian),
             None,
         )
-    else:  # matrices once per attempted step, at the stage point, reused at the next step
+    else:  # "reuse": matrices once per attempted step, at the stage point, reused at the next
+        # step; "ros34pw2": at each of its stage points and at the accepted state
         fun, derivs, aux = (
             lambda t, v, mats: _rhs(model, t, v, mats),
             lambda t, v, mats: _derivs(model, t, v, mats, jacobian),
             lambda v: _mats_of(model, v),
         )
-    ys, st = ros2_solve(
+    ys, st = rosenbrock_solve(
         fun,
         t0,
         v0,
@@ -380,6 +382,7 @@ def _integrate(
         project=lambda v: _project(model, v),
         derivs=derivs,
         aux=aux,
+        method="ros34pw2" if stepper == "ros34pw2" else "ros2",
     )
     return ys, st
 
@@ -442,11 +445,14 @@ def simulate(
     state after each chunk: the run ends at the first saved state where it is true, e.g.
     when the hook touches itself, `hook_contact`), `progress` (tqdm bar), `stepper`
     ("reuse": ROS2 with the hydrodynamic matrices evaluated once per attempted step, at
-    its stage point, and reused for f and J at the start of the next step (`ros2_solve`'s
-    `aux`; second order); "baseline": the matrices at every evaluation of f, two per
-    accepted step), `jacobian` ("coloured": the banded elastic part by 22 directional
-    derivatives, `elastic_jacobian`, the contact part through the rod nodes' positions and
-    only while in contact; "dense": jacfwd over the whole state; equal to
+    its stage point, and reused for f and J at the start of the next step
+    (`rosenbrock_solve`'s `aux`; second order); "baseline": the matrices at every
+    evaluation of f, two per accepted step; "ros34pw2": the third-order, 4-stage W-method
+    ROS34PW2, the matrices at each stage point and accepted state, fewer steps at tight
+    tolerances, each costing about three times a ROS2 step;
+    benchmarks/results_flick_steps.md), `jacobian` ("coloured": the banded elastic part by
+    22 directional derivatives, `elastic_jacobian`, the contact part through the rod nodes'
+    positions and only while in contact; "dense": jacfwd over the whole state; equal to
     round-off), `throw` (raise on a failure; False: return the states of the chunks before it,
     with the failure's code in `result`).
     **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).

@@ -5,7 +5,7 @@ so psi serves as the independent variable: dv/dpsi = f(v) / psi_dot(v), with f t
 swimmer's right-hand side (`_dynamics` module doc) and the time an extra state (dt/dpsi = 1 /
 psi_dot). One revolution, psi -> psi + 2 pi, is then exactly one passage between sections
 psi = 0 mod 2 pi, with no event detection: `n_steps` equal ROS2 steps in psi
-(`jaxflick.rod.ros2_solve`, every step accepted, the hydrodynamic matrices evaluated at the
+(`jaxflick.rod.rosenbrock_solve`, every step accepted, the hydrodynamic matrices evaluated at the
 stage point and reused at the next step as `simulate`'s "reuse" stepper, the banded elastic
 Jacobian coloured). The return map P is a pure function of the shape, jit-able and
 differentiable in forward mode (`jax.jvp`, `jax.jacfwd`). The hook stiffness must be constant
@@ -57,7 +57,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..geometry import qconj, qmul, qnormalize, qrotate
-from ..rod import ros2_solve
+from ..rod import rosenbrock_solve
 from ._dynamics import _derivs, _mats_of, _project, _rhs, pack, unpack
 from ._model import FlickSwimmer
 from ._stiffness import ConstantStiffness
@@ -65,7 +65,7 @@ from ._stiffness import ConstantStiffness
 __all__ = ["RICHARDSON_WEIGHTS", "Revolution", "ShapeChart", "shape_chart", "return_map"]
 
 _TWO_PI = 2.0 * np.pi
-#: atol that turns ros2_solve's error control off (every step accepted unless non-finite)
+#: atol that turns rosenbrock_solve's error control off (every step accepted unless non-finite)
 _NO_CONTROL = 1e300
 #: Richardson weights {pieces k: weight of P_k} by level (module doc): level 1 cancels the h^2
 #: term of the global error, level 2 the h^3 term too
@@ -91,7 +91,7 @@ _JACOBIAN = "coloured"
 
 
 def _system(model):
-    """(fun, derivs, aux, project) of `ros2_solve` for w = (v, t) with psi as the variable."""
+    """(fun, derivs, aux, project) of `rosenbrock_solve` for w = (v, t) with psi as the variable."""
     t0 = jnp.asarray(0.0)  # constant EI: the right-hand side does not depend on t
 
     def extend(f):
@@ -126,7 +126,7 @@ def _flow(model, v0, psi1, n_steps):
     h = (psi1 - psi0) / n_steps
     ts = (psi0 + h * jnp.arange(1, n_steps + 1)).at[-1].set(psi1)
     fun, derivs, aux, project = _system(model)
-    ws, st = ros2_solve(
+    ws, st = rosenbrock_solve(
         fun,
         psi0,
         jnp.concatenate([v0, jnp.zeros(1)]),

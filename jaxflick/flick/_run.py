@@ -90,6 +90,7 @@ def run_flick(
     resolution: str | tuple = "default",
     tilt: float = 0.05,
     rtol: float = 1e-3,
+    stepper: str = "reuse",
     stop_when_invalid: bool = True,
     progress: bool = False,
     cache: bool = True,
@@ -107,7 +108,9 @@ def run_flick(
     `body` (default Table I), `resolution` (a `RESOLUTIONS` name or (n_hook, n_flagellum,
     n_body)), `tilt` (initial hook deflection, rad), `rtol` (step control, rtol = atol, in
     (0, 0.1]: 1e-3 delays the k_H = 0.25 flick by ~10% against 1e-4, whose damping of the
-    growing mode is smaller; benchmarks/results_flick_resolution.md),
+    growing mode is smaller; benchmarks/results_flick_resolution.md), `stepper` ("reuse":
+    ROS2, or "ros34pw2": the third-order W-method, fewer and costlier steps, worth it at
+    tight tolerances; `simulate`, benchmarks/results_flick_steps.md),
     `stop_when_invalid` (end the run at the first saved state outside the model,
     `hook_contact`: a hook kinked tighter than its radius, or contacts pressed in by more
     than half the radii (clearance < 0.5, wall < 0.9) where the steric penalty no longer
@@ -123,6 +126,8 @@ def run_flick(
     check_range("k_h", k_h, high=100.0)
     check_range("duration", duration, high=1.0, unit="s")
     check_range("rtol", rtol, high=0.1)
+    if stepper not in ("reuse", "ros34pw2"):
+        raise ValueError(f"stepper = {stepper!r} invalid; valid: 'reuse', 'ros34pw2'")
     if int(n_save) < 3:
         raise ValueError(f"n_save = {n_save} is invalid: need >= 3")
     motor = RUN_MOTOR if motor is None else motor
@@ -173,6 +178,7 @@ def run_flick(
             tilt=tilt,
             rtol=rtol,
             atol=rtol,
+            stepper=stepper,
             chunk=2,
             stop=invalid if stop_when_invalid else None,
             progress=progress,
@@ -199,6 +205,7 @@ def run_flick(
         resolution=list(res),
         tilt=float(tilt),
         rtol=float(rtol),
+        stepper=stepper,
     )
     arr = cached_arrays("flick_run", key, compute, enabled=cache)
     ts = ts[: arr["ys"].shape[0]]

@@ -7,7 +7,7 @@ centreline quadrature), `LocalDragCoupling` (c, resistive-force drag;
 `local_drag`, `node_lengths`); base motions `AbstractBaseMotion`,
 `BaseMotion` (sampled), `SteadyRotation`, `PrecessingRotation` (analytic); time stepping
 `simulate` (implicit adaptive, diffrax Kvaerno), `simulate_euler` (explicit reference),
-`ros2_solve` (the adaptive Rosenbrock stepper, shared with `jaxflick.flick`);
+`rosenbrock_solve` (the adaptive Rosenbrock stepper, shared with `jaxflick.flick`);
 diagnostics `velocities`, `endpoint_displacement`, `arclength_change`, `rigid_resistance`.
 """
 
@@ -42,7 +42,7 @@ from ._elastic import straight_rod as straight_rod
 from ._local_drag import LocalDragCoupling as LocalDragCoupling
 from ._local_drag import local_drag as local_drag
 from ._local_drag import node_lengths as node_lengths
-from ._stepper import ros2_solve as ros2_solve
+from ._stepper import rosenbrock_solve as rosenbrock_solve
 
 __all__ = [
     "AbstractBaseMotion",
@@ -76,5 +76,5 @@ __all__ = [
     "helix_rod",
     "rod_from_shape",
     "straight_rod",
-    "ros2_solve",
+    "rosenbrock_solve",
 ]

@@ -38,7 +38,7 @@ from ..stokes import rigid_node_modes
 from ._base import AbstractBaseMotion
 from ._coupling import AbstractCoupling
 from ._elastic import Rod
-from ._stepper import ros2_solve
+from ._stepper import rosenbrock_solve
 
 UM = 1e-6  # state length unit (m)
 
@@ -182,8 +182,9 @@ def simulate(
     positions and absolute for quaternion components; the defaults give ~1/90 revolution
     steps and ~1% error on the endpoint displacement, 1e-4 gives ~0.2%), `dt0`
     first step (s), `dt_max` largest step (s), `solver` ("ros2": linearly implicit Rosenbrock
-    with JAX Jacobian, `ros2_solve`; "kvaerno5"/"kvaerno3": diffrax ESDIRK with
-    Newton, slower), `max_steps`, `loop` (ros2: "while", or "scan" for reverse-mode
+    with JAX Jacobian, `rosenbrock_solve`; "ros34pw2": its third-order W-method, fewer
+    steps at tight tolerances; "kvaerno5"/"kvaerno3": diffrax ESDIRK with
+    Newton, slower), `max_steps`, `loop` (ros2/ros34pw2: "while", or "scan" for reverse-mode
     gradients), `jacobian` (ros2: "frozen" = mobility frozen in the Jacobian, a W-method
     Jacobian, ROS2 keeps order 2 for any Jacobian; "exact" = full jacfwd),
     `adjoint` (diffrax solvers only;
@@ -194,8 +195,9 @@ def simulate(
     """
     if not isinstance(throw, bool):
         raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
-    if solver not in ("ros2", "kvaerno5", "kvaerno3"):
-        raise ValueError(f"solver = {solver!r} invalid; valid: 'ros2', 'kvaerno5', 'kvaerno3'")
+    solvers = ("ros2", "ros34pw2", "kvaerno5", "kvaerno3")
+    if solver not in solvers:
+        raise ValueError(f"solver = {solver!r} invalid; valid: {solvers}")
     if jacobian not in ("frozen", "exact"):
         raise ValueError(f"jacobian = {jacobian!r} invalid; valid: 'frozen', 'exact'")
     for name, v in (("rtol", rtol), ("atol", atol), ("dt0", dt0), ("dt_max", dt_max)):
@@ -245,7 +247,7 @@ def _simulate(
 ):
     s0 = initial_state(rod, base, ts[0]) if state0 is None else state0
     s0 = RodState(*_to_body(base, ts[0], s0.x, s0.q))
-    if solver == "ros2":
+    if solver in ("ros2", "ros34pw2"):
         n1 = s0.x.shape[0]
         args = (rod, coupling, base)
 
@@ -276,7 +278,7 @@ def _simulate(
             return jax.jacfwd(f)(v)
 
         v0 = jnp.concatenate([(s0.x / UM).reshape(-1), s0.q.reshape(-1)])
-        ys, st = ros2_solve(
+        ys, st = rosenbrock_solve(
             fun,
             ts[0],
             v0,
@@ -289,6 +291,7 @@ def _simulate(
             project=project,
             loop=loop,
             jac=None if jacobian == "exact" else jac_frozen,
+            method=solver,
         )
         if throw:
             ys = eqx.error_if(ys, st["hit_max_steps"], "rod.simulate: max_steps reached")

@@ -1,6 +1,7 @@
-"""Linearly implicit adaptive time stepping: the 2-stage Rosenbrock method ROS2 with a JAX
-Jacobian and embedded error control (Verwer, Spee, Blom & Hundsdorfer 1999, SIAM J. Sci.
-Comput. 20, 1456; Hairer & Wanner, Solving ODEs II, §IV.7).
+"""Linearly implicit adaptive time stepping: Rosenbrock W-methods with a JAX Jacobian and
+embedded error control (Hairer & Wanner, Solving ODEs II, §IV.7): the 2-stage ROS2
+(Verwer, Spee, Blom & Hundsdorfer 1999, SIAM J. Sci. Comput. 20, 1456) and the 4-stage,
+third-order ROS34PW2 (Rang & Angermann 2005, BIT 45, 761).
 
 For y' = f(t, y), J = df/dy (jax.jacfwd), f_t = df/dt (jax.jvp), gamma = 1 + 1/sqrt(2),
 W = I - gamma h J (one LU per attempted step):
@@ -15,6 +16,17 @@ the stiff modes. Step control: e scaled by atol + rtol |y| (RMS), h_new = h min(
 0.9 err^{-1/2})); a step with err > 1 is rejected. After each accepted step `project` (e.g.
 quaternion renormalization) is applied.
 
+ROS34PW2 (`method="ros34pw2"`), s = 4 stages in the form of Hairer & Wanner (7.4), W = I -
+gamma h J:
+    W k_i = h f(t + a_i h, y + sum_{j<i} alpha_ij k_j) + h J sum_{j<i} gamma_ij k_j
+            + g_i h^2 f_t,   a_i = sum_j alpha_ij, g_i = gamma + sum_{j<i} gamma_ij,
+    y_{n+1} = y + sum b_i k_i, error estimate e = sum (b_i - bhat_i) k_i (filtered as above).
+Third order for any J (a W-method), L-stable and stiffly accurate; its embedded method is
+second order, so the step is controlled by a second-order error (h_new ~ err^{-1/3}) where
+ROS2's is controlled by a first-order one: at tight tolerances it needs far fewer steps,
+each with three more evaluations of f. Its f is evaluated at the accepted state (no lagged
+`aux`: a lag would cost an order).
+
 Two loop forms: `while` (lax.while_loop, stops when done; forward-mode differentiable) and
 `scan` (a fixed `max_steps` lax.scan with finished iterations skipped by lax.cond and each
 iteration checkpointed, so reverse-mode gradients through the whole time stepping work).
@@ -28,8 +40,22 @@ import jax.scipy.linalg as jsl
 
 GAMMA = 1.0 + 1.0 / jnp.sqrt(2.0)
 
+#: ROS34PW2 (Rang & Angermann 2005, Table 4.1): gamma, alpha_ij, gamma_ij (i > j), b, bhat
+ROS34PW2 = dict(
+    gamma=0.435866521508459,
+    alpha=((0.0, 0.0, 0.0), (0.87173304301691801, 0.0, 0.0),
+           (0.84457060015369423, -0.11299064236484185, 0.0), (0.0, 0.0, 1.0)),
+    gammas=((0.0, 0.0, 0.0), (-0.87173304301691801, 0.0, 0.0),
+            (-0.90338057013044082, 0.054180672388095326, 0.0),
+            (0.24212380706095346, -1.2232505839045147, 0.54526025533510214)),
+    b=(0.24212380706095346, -1.2232505839045147, 1.5452602553351020, 0.435866521508459),
+    bhat=(0.37810903145819369, -0.096042292212423178, 0.5, 0.2179332607542295),
+)  # fmt: skip
+#: methods of `rosenbrock_solve`: their order of accuracy and of the error estimate
+METHODS = {"ros2": (2, 1), "ros34pw2": (3, 2)}
 
-def ros2_solve(
+
+def rosenbrock_solve(
     fun,
     t0,
     y0,
@@ -45,6 +71,7 @@ def ros2_solve(
     jac=None,
     derivs=None,
     aux=None,
+    method="ros2",
 ):
     """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
 
@@ -57,10 +84,14 @@ def ros2_solve(
     y, a)` and `derivs(t, y, a)` take it as a third argument: it is evaluated once per
     attempted step, at the stage point y + k1, and reused for f and J at the start of the
     next step. y_{n+1} - (y_n + k1) = O(h^2) on the non-stiff components, so the lag adds
-    O(h^3) to the local error and the method stays second order).
+    O(h^3) to the local error and the method stays second order; with "ros34pw2" it is
+    evaluated at every stage point and at each accepted state), `method` ("ros2" or
+    "ros34pw2", module doc).
     **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps,
     h_next (the step the controller proposes next, to continue a run)).
     """
+    if method not in METHODS:
+        raise ValueError(f"method = {method!r} invalid; valid: {tuple(METHODS)}")
     ts = jnp.asarray(ts, dtype=jnp.float64)
     n = y0.shape[0]
     eye = jnp.eye(n, dtype=y0.dtype)
@@ -84,7 +115,7 @@ def ros2_solve(
     else:
         aux_at, stage_fun, derivs_at = aux, fun, derivs
 
-    def attempt(t, y, h, f0, ft, jm):
+    def attempt_ros2(t, y, h, f0, ft, jm):
         lu = jsl.lu_factor(eye - GAMMA * h * jm)
         k1 = jsl.lu_solve(lu, h * f0 + GAMMA * h**2 * ft)
         a1 = aux_at(y + k1)
@@ -98,6 +129,32 @@ def ros2_solve(
         err = jnp.sqrt(jnp.mean((e / scale) ** 2))
         err = jnp.where(jnp.isfinite(err), err, jnp.inf)
         return ynew, err, a1
+
+    def attempt_w(t, y, h, f0, ft, jm):
+        tab = ROS34PW2
+        lu = jsl.lu_factor(eye - tab["gamma"] * h * jm)
+        ks = []
+        for i in range(len(tab["b"])):
+            if i == 0:
+                fi = f0
+            else:
+                yi = y + sum(tab["alpha"][i][j] * ks[j] for j in range(i))
+                ti = t + sum(tab["alpha"][i]) * h
+                fi = stage_fun(ti, yi, aux_at(yi))
+            gi = tab["gamma"] + sum(tab["gammas"][i])
+            rhs = h * fi + gi * h**2 * ft
+            if i > 0:
+                rhs = rhs + h * (jm @ sum(tab["gammas"][i][j] * ks[j] for j in range(i)))
+            ks.append(jsl.lu_solve(lu, rhs))
+        ynew = y + sum(b * k for b, k in zip(tab["b"], ks))
+        scale = atol + rtol * jnp.maximum(jnp.abs(y), jnp.abs(ynew))
+        e = jsl.lu_solve(lu, sum((b - bh) * k for b, bh, k in zip(tab["b"], tab["bhat"], ks)))
+        err = jnp.sqrt(jnp.mean((e / scale) ** 2))
+        err = jnp.where(jnp.isfinite(err), err, jnp.inf)
+        return ynew, err, None
+
+    attempt = attempt_w if method == "ros34pw2" else attempt_ros2
+    exponent = -1.0 / (METHODS[method][1] + 1)
 
     nsave = ts.shape[0]
     ys0 = jnp.zeros((nsave, n), y0.dtype)
@@ -141,14 +198,14 @@ def ros2_solve(
         # step sizes are not differentiated (gradients are those of the discrete scheme
         # on its accepted step sequence)
         errs = jax.lax.stop_gradient(err)
-        fac = jnp.clip(0.9 * jnp.where(errs > 0, errs, 1e-10) ** -0.5, 0.2, 2.0)
+        fac = jnp.clip(0.9 * jnp.where(errs > 0, errs, 1e-10) ** exponent, 0.2, 2.0)
         clipped = h < c["h"]
         hnext = jnp.where(ok & clipped, jnp.maximum(c["h"], h * fac), h * fac)
 
         def accept(c):
             y = proj(ynew)
             t = jnp.where(h == target - c["t"], target, c["t"] + h)
-            f0, ft, jm = derivs_at(t, y, a1)
+            f0, ft, jm = derivs_at(t, y, aux_at(y) if a1 is None else a1)
             c = dict(
                 c,
                 t=t,
