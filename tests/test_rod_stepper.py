@@ -130,3 +130,25 @@ def test_ros34pw2_adaptive_on_a_stiff_problem_and_with_aux():
         assert "method" in str(err) and "ros34pw2" in str(err)
     else:
         raise AssertionError("method='ros3' accepted")
+
+
+def test_ros34pw2_tableau_order_conditions():
+    """The ROS34PW2 coefficients satisfy the W-method conditions of order 1-2 and the
+    Rosenbrock conditions of order 3 (Hairer & Wanner II, Table 7.1, beta_ij = alpha_ij +
+    gamma_ij), the embedded weights those of order 1-2, and b_i = alpha_4i + gamma_4i (stiffly
+    accurate)."""
+    from jaxflick.rod._stepper import ROS34PW2 as T
+
+    a = np.pad(np.array(T["alpha"]), ((0, 0), (0, 1)))
+    g = np.pad(np.array(T["gammas"]), ((0, 0), (0, 1))) + T["gamma"] * np.eye(4)
+    b, bh = np.array(T["b"]), np.array(T["bhat"])
+    beta = a + g
+    al, be = a.sum(1), (beta - np.diag(np.diag(beta))).sum(1)  # alpha_i, beta'_i
+    gam = T["gamma"]
+    for w in (b, bh):
+        assert abs(w.sum() - 1) < 1e-14  # order 1
+        assert abs(w @ (be + gam) - 0.5) < 1e-14  # order 2: sum b_i beta_i = 1/2
+        assert abs(w @ al - 0.5) < 1e-14  # order 2 for any J: sum b_i alpha_i = 1/2
+    assert abs(b @ al**2 - 1 / 3) < 1e-14  # order 3
+    assert abs(b @ (beta @ (be + gam)) - 1 / 6) < 1e-14  # order 3: sum b beta_ij beta_j
+    np.testing.assert_allclose(b, a[3] + g[3], atol=1e-14)

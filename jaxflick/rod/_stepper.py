@@ -40,7 +40,8 @@ import jax.scipy.linalg as jsl
 
 GAMMA = 1.0 + 1.0 / jnp.sqrt(2.0)
 
-#: ROS34PW2 (Rang & Angermann 2005, Table 4.1): gamma, alpha_ij, gamma_ij (i > j), b, bhat
+#: ROS34PW2 (Rang & Angermann 2005): gamma, alpha_ij, gamma_ij (i > j), b, bhat; stiffly
+#: accurate: b_i = alpha_4i + gamma_4i (gamma_44 = gamma)
 ROS34PW2 = dict(
     gamma=0.435866521508459,
     alpha=((0.0, 0.0, 0.0), (0.87173304301691801, 0.0, 0.0),
