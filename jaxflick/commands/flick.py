@@ -60,15 +60,17 @@ def register(subparsers):
         "--rtol",
         type=float,
         default=1e-3,
-        help="step control (rtol = atol, in (0, 0.1]; 1e-3): a tighter one damps the growing "
-        "mode less, so the flick comes earlier (about 10% at 1e-4 for k_H = 0.25)",
+        help="step control (rtol = atol, in (0, 0.1]; 1e-3): with the default ROS2 a tighter "
+        "one damps the growing mode less, so the flick comes earlier (about 10%% at 1e-4 for "
+        "k_H = 0.25); --stepper ros34pw2 gives the converged flick time already at 1e-3",
     )
     p.add_argument(
         "--stepper",
         choices=("reuse", "ros34pw2"),
         default="reuse",
         help="time stepper: reuse (ROS2, second order; default) or ros34pw2 (third-order "
-        "W-method: fewer, costlier steps, faster at tight rtol such as 1e-4)",
+        "W-method: fewer, costlier steps; the converged k_H = 0.25 flick at rtol 1e-3 in about "
+        "half the time ROS2 needs at its converged 1e-4)",
     )
     p.add_argument(
         "--motor-torque",
