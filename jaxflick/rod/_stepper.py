@@ -25,7 +25,9 @@ Third order for any J (a W-method), L-stable and stiffly accurate; its embedded 
 second order, so the step is controlled by a second-order error (h_new ~ err^{-1/3}) where
 ROS2's is controlled by a first-order one: at tight tolerances it needs far fewer steps,
 each with three more evaluations of f. Its f is evaluated at the accepted state (no lagged
-`aux`: a lag would cost an order).
+`aux`: a lag would cost an order). It is for tight tolerances: at rtol >= 1e-3 it rejects
+many attempts in stiff transients (a coupled swimmer's initial layer and contacts, with the
+matrices frozen in J), and there ROS2 is cheaper (benchmarks/results_flick_steps.md).
 
 Two loop forms: `while` (lax.while_loop, stops when done; forward-mode differentiable) and
 `scan` (a fixed `max_steps` lax.scan with finished iterations skipped by lax.cond and each
