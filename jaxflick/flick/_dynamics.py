@@ -451,10 +451,10 @@ def simulate(
     ROS34PW2, the matrices at each stage point and accepted state, fewer steps at tight
     tolerances, each costing about three times a ROS2 step (at rtol >= 1e-3 many rejected
     attempts in stiff transients; a flick's time converges at rtol 1e-3 with it, at 1e-4
-    with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md), `jacobian` ("coloured": the banded elastic part by
-    22 directional derivatives, `elastic_jacobian`, the contact part through the rod nodes'
-    positions and only while in contact; "dense": jacfwd over the whole state; equal to
-    round-off), `throw` (raise on a failure; False: return the states of the chunks before it,
+    with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md), `jacobian`
+    ("coloured": the banded elastic part by 22 directional derivatives, `elastic_jacobian`,
+    the contact part through the rod nodes' positions and only while in contact; "dense":
+    jacfwd over the whole state; equal to round-off), `throw` (raise on a failure; False: return the states of the chunks before it,
     with the failure's code in `result`).
     **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).
     **Raises:** `RuntimeError` with the reason (`SIMULATE_RESULTS`) when a chunk fails and
