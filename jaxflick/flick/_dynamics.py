@@ -454,8 +454,8 @@ def simulate(
     with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md), `jacobian`
     ("coloured": the banded elastic part by 22 directional derivatives, `elastic_jacobian`,
     the contact part through the rod nodes' positions and only while in contact; "dense":
-    jacfwd over the whole state; equal to round-off), `throw` (raise on a failure; False: return the states of the chunks before it,
-    with the failure's code in `result`).
+    jacfwd over the whole state; equal to round-off), `throw` (raise on a failure; False:
+    return the states of the chunks before it, with the failure's code in `result`).
     **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).
     **Raises:** `RuntimeError` with the reason (`SIMULATE_RESULTS`) when a chunk fails and
     `throw` is True.
