@@ -152,3 +152,22 @@ def test_ros34pw2_tableau_order_conditions():
     assert abs(b @ al**2 - 1 / 3) < 1e-14  # order 3
     assert abs(b @ (beta @ (be + gam)) - 1 / 6) < 1e-14  # order 3: sum b beta_ij beta_j
     np.testing.assert_allclose(b, a[3] + g[3], atol=1e-14)
+
+
+def test_ros34pw2_reverse_mode_gradient_matches_finite_differences():
+    """With `loop="scan"` the ROS34PW2 steps are differentiable in reverse mode: d y(1) / d a
+    of y' = -a y + cos t (fixed steps) by `jax.grad` equals the central difference of the
+    same discrete scheme (relative 1e-7)."""
+    ts = jnp.asarray([1.0])
+    kw = dict(rtol=1e3, atol=1e3, dt0=0.1, dt_max=0.1, max_steps=12, method="ros34pw2")
+
+    def end(a):
+        ys, _ = R.rosenbrock_solve(
+            lambda t, y: -a * y + jnp.cos(t), 0.0, jnp.array([2.0]), ts, loop="scan", **kw
+        )
+        return ys[-1, 0]
+
+    g = float(jax.grad(end)(1.3))
+    d = 1e-6
+    fd = float((end(1.3 + d) - end(1.3 - d)) / (2 * d))
+    assert abs(g - fd) < 1e-7 * abs(fd)

@@ -27,7 +27,8 @@ ROS2's is controlled by a first-order one: at tight tolerances it needs far fewe
 each with three more evaluations of f. Its f is evaluated at the accepted state (no lagged
 `aux`: a lag would cost an order). It is for tight tolerances: at rtol >= 1e-3 it rejects
 many attempts in stiff transients (a coupled swimmer's initial layer and contacts, with the
-matrices frozen in J), and there ROS2 is cheaper (benchmarks/results_flick_steps.md).
+matrices frozen in J), so at the same rtol ROS2 is cheaper there, though less accurate
+(benchmarks/results_flick_steps.md).
 
 Two loop forms: `while` (lax.while_loop, stops when done; forward-mode differentiable) and
 `scan` (a fixed `max_steps` lax.scan with finished iterations skipped by lax.cond and each
