@@ -15,7 +15,6 @@ quick resolution by default:
 3. The error estimate of one trial step split by state component (body pose, motor angle,
    hook and flagellum node positions, hook and flagellum frames), at the state reached after
    half the window, for the mean accepted step there.
-
 4. `--methods`: the second-order ROS2 (`stepper="reuse"`, the default) against the
    third-order W-method ROS34PW2 (`stepper="ros34pw2"`) at rtol 1e-3, 1e-4, 1e-5, each
    against a ROS34PW2 reference at rtol 1e-7: steps, wall time (compilation apart) and the
