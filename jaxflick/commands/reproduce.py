@@ -27,7 +27,7 @@ def register(subparsers):
         help="reproduce the paper's figures and numbers into a folder",
         description=(
             "Run the pipeline (hook, hydrodynamics, stability, flexible flagellum, runs; the "
-            "coupled-swimmer flick stage, about an hour, only when named: --stages ... flick; "
+            "coupled-swimmer flick stage, about half an hour, only when named: --stages ... flick; "
             "the coupled model's Floquet onset, about an hour (15-20 min with --quick), only "
             "when named, also with --quick: --stages flick-floquet) "
             "and write the figures as PNG plus summary.json (results only, the same for the "

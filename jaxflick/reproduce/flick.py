@@ -7,7 +7,8 @@ rod leaves the model's validity). Full mode:
   changes sign (rtol 1e-3, whose damping of the growing mode puts it well below the Floquet
   onset k_H** of the `flick-floquet` stage; kept as the transient-based estimate);
 - flicks: k_H = 0.25 (15 ms) and 0.3 (20 ms) from a 17 deg hook tilt at the default
-  resolution and rtol 1e-4 (converged: `FLICK_RESOLUTION`, `FLICK_RTOL`), with the first
+  resolution with the third-order stepper at rtol 1e-3 (converged: `FLICK_RESOLUTION`,
+  `FLICK_STEPPER`, `FLICK_RTOL`), with the first
   time the flagellum deflection reaches 60 deg and the body's reorientation then;
 - the reorientation against body size (k_H = 0.25, body lengths 2.4, 3.2 (Table I), 4.0 um;
   15, 15, 20 ms);
@@ -32,11 +33,13 @@ ONSET_KS = (0.35, 0.45, 0.55, 0.7)  # 15 ms each, growth rate of the hook amplit
 FLICK_RUNS = ((0.25, 15e-3), (0.3, 20e-3))  # (k_H, duration s) from a large tilt
 FLICK_TILT = 0.3  # rad (17 deg)
 WIND_DURATION = 15e-3
-#: the flick runs' resolution and step control, converged (benchmarks/results_flick_resolution.md:
-#: the flick time changes by < 1.5% to finer flagellum, body or hook; rtol 1e-3 delays it by
-#: 10%, 1e-5 leaves it unchanged)
+#: the flick runs' resolution, stepper and step control, converged
+#: (benchmarks/results_flick_resolution.md: the flick time changes by < 1.5% to finer
+#: flagellum, body or hook; ROS34PW2 at rtol 1e-3 is within 0.1% of itself at 1e-4 and of ROS2
+#: at 1e-4 and 1e-5, in about half ROS2's time at 1e-4; ROS2 at 1e-3 delays it by 10%)
 FLICK_RESOLUTION = "default"  # (20, 30, 200)
-FLICK_RTOL = 1e-4
+FLICK_STEPPER = "ros34pw2"
+FLICK_RTOL = 1e-3
 BODY_RUNS = ((2.4e-6, 15e-3), (3.2e-6, 15e-3), (4.0e-6, 20e-3))  # (length m, duration s)
 WOUND_K_H = 1.1  # EI_w = 2.2e-25 N m^2 at 2000 pN nm
 
@@ -114,6 +117,7 @@ def run(out: Path, quick: bool) -> dict:
                 resolution=FLICK_RESOLUTION,
                 tilt=FLICK_TILT,
                 rtol=FLICK_RTOL,
+                stepper=FLICK_STEPPER,
                 **kw,
             )
 
@@ -169,7 +173,10 @@ def run(out: Path, quick: bool) -> dict:
     if quick:
         note += "; quick: 0.3 ms stiff-hook window, no flick"
     else:
-        note += f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt, rtol {FLICK_RTOL:g}"
+        note += (
+            f"; from a {np.degrees(FLICK_TILT):.0f} deg hook tilt, {FLICK_STEPPER} at rtol "
+            f"{FLICK_RTOL:g}"
+        )
     fig = fig_flick_deflection(shown, note=note)
     save_figure(fig, out / "fig_flick_deflection.png", dpi=150)
     fig = fig_flick_trajectory(
@@ -188,6 +195,7 @@ def run(out: Path, quick: bool) -> dict:
         runs=summary,
         resolution=list(movie_run.resolution),
         flick_rtol=None if quick else FLICK_RTOL,
+        flick_stepper=None if quick else FLICK_STEPPER,
         figures=figures,
         movies=[movie.name],
         note=(
