@@ -71,7 +71,7 @@ def swimmer(res, stretch=1.0, k_h=K_H, motor=None):
 
 
 def error_shares(model, t, v, h, rtol):
-    """Scaled error RMS of one ROS2 trial step of size h from (t, v), as `ros2_solve`
+    """Scaled error RMS of one ROS2 trial step of size h from (t, v), as `rosenbrock_solve`
     computes it, and each state group's share of its sum of squares."""
     v = jnp.asarray(v)
     mats = D._mats_of(model, v)
