@@ -107,7 +107,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, nargs=3, action="append", default=None)
     ap.add_argument("--rtol", type=float, default=1e-3)
-    ap.add_argument("--stepper", choices=("reuse", "ros34pw2"), default="reuse")
+    ap.add_argument("--stepper", choices=F.RUN_STEPPERS, default="reuse")
     ap.add_argument("--save-quick", default="/tmp/flick_quick.npz", help="ts, ys of 20/12/100")
     ap.add_argument("--report", action="store_true", help="only the .md from the .json")
     args = ap.parse_args()

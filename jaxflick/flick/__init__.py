@@ -66,6 +66,7 @@ from ._rigid import rigid_flagellum_swimmer as rigid_flagellum_swimmer
 from ._rigid import rigid_swimmer as rigid_swimmer
 from ._rigid import rigid_trajectory as rigid_trajectory
 from ._run import RESOLUTIONS as RESOLUTIONS
+from ._run import RUN_STEPPERS as RUN_STEPPERS
 from ._run import FlickRun as FlickRun
 from ._run import run_flick as run_flick
 from ._stiffness import AbstractHookStiffness as AbstractHookStiffness
@@ -76,6 +77,7 @@ __all__ = [
     "DEFAULT_PIECES",
     "DEFAULT_STEPS",
     "RESOLUTIONS",
+    "RUN_STEPPERS",
     "SIMULATE_RESULTS",
     "FlickRun",
     "FlickSolution",

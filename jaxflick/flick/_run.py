@@ -14,7 +14,7 @@ from ._dynamics import FlickSolution, simulate
 from ._model import FlickSwimmer, flick_swimmer
 from ._stiffness import ConstantStiffness, WindingStiffness
 
-__all__ = ["RESOLUTIONS", "RUN_MOTOR", "FlickRun", "run_flick"]
+__all__ = ["RESOLUTIONS", "RUN_MOTOR", "RUN_STEPPERS", "FlickRun", "run_flick"]
 
 #: (n_hook, n_flagellum, n_body) by name; "quick" is for tests and `--quick`; "small" is
 #: the Floquet analysis' test resolution (6 hook segments: too coarse for a flick's contact;
@@ -34,6 +34,10 @@ RESOLUTIONS = {
 #: rotation measured in swimming V. alginolyticus, Magariyama et al. 1994) and zero at
 #: twice that (an assumption; docs/references.md).
 RUN_MOTOR = Motor(MOTOR_TORQUE_TYPICAL, knee_hz=1700.0, zero_hz=3400.0)
+
+
+#: `run_flick`'s steppers (`simulate`'s, without its "baseline")
+RUN_STEPPERS = ("reuse", "ros34pw2")
 
 
 class FlickRun(NamedTuple):
@@ -126,8 +130,8 @@ def run_flick(
     check_range("k_h", k_h, high=100.0)
     check_range("duration", duration, high=1.0, unit="s")
     check_range("rtol", rtol, high=0.1)
-    if stepper not in ("reuse", "ros34pw2"):
-        raise ValueError(f"stepper = {stepper!r} invalid; valid: 'reuse', 'ros34pw2'")
+    if stepper not in RUN_STEPPERS:
+        raise ValueError(f"stepper = {stepper!r} invalid; valid: {RUN_STEPPERS}")
     if int(n_save) < 3:
         raise ValueError(f"n_save = {n_save} is invalid: need >= 3")
     motor = RUN_MOTOR if motor is None else motor

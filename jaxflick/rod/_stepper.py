@@ -119,6 +119,14 @@ def rosenbrock_solve(
     else:
         aux_at, stage_fun, derivs_at = aux, fun, derivs
 
+    def error_norm(lu, e, y, ynew):
+        """Scaled RMS of the embedded estimate e (inf if not finite). Shampine's filter:
+        W^{-1} e damps the estimate on the stiff components (whose unfiltered estimate does
+        not vanish as h lambda -> -inf)."""
+        scale = atol + rtol * jnp.maximum(jnp.abs(y), jnp.abs(ynew))
+        err = jnp.sqrt(jnp.mean((jsl.lu_solve(lu, e) / scale) ** 2))
+        return jnp.where(jnp.isfinite(err), err, jnp.inf)
+
     def attempt_ros2(t, y, h, f0, ft, jm):
         lu = jsl.lu_factor(eye - GAMMA * h * jm)
         k1 = jsl.lu_solve(lu, h * f0 + GAMMA * h**2 * ft)
@@ -126,13 +134,7 @@ def rosenbrock_solve(
         f1 = stage_fun(t + h, y + k1, a1)
         k2 = jsl.lu_solve(lu, h * f1 - 2 * k1 - GAMMA * h**2 * ft)
         ynew = y + 1.5 * k1 + 0.5 * k2
-        scale = atol + rtol * jnp.maximum(jnp.abs(y), jnp.abs(ynew))
-        # Shampine's filter: W^{-1} e damps the estimate on the stiff components (whose
-        # unfiltered ROS2 estimate does not vanish as h lambda -> -inf)
-        e = jsl.lu_solve(lu, 0.5 * (k1 + k2))
-        err = jnp.sqrt(jnp.mean((e / scale) ** 2))
-        err = jnp.where(jnp.isfinite(err), err, jnp.inf)
-        return ynew, err, a1
+        return ynew, error_norm(lu, 0.5 * (k1 + k2), y, ynew), a1
 
     def attempt_w(t, y, h, f0, ft, jm):
         tab = ROS34PW2
@@ -151,11 +153,8 @@ def rosenbrock_solve(
                 rhs = rhs + h * (jm @ sum(tab["gammas"][i][j] * ks[j] for j in range(i)))
             ks.append(jsl.lu_solve(lu, rhs))
         ynew = y + sum(b * k for b, k in zip(tab["b"], ks))
-        scale = atol + rtol * jnp.maximum(jnp.abs(y), jnp.abs(ynew))
-        e = jsl.lu_solve(lu, sum((b - bh) * k for b, bh, k in zip(tab["b"], tab["bhat"], ks)))
-        err = jnp.sqrt(jnp.mean((e / scale) ** 2))
-        err = jnp.where(jnp.isfinite(err), err, jnp.inf)
-        return ynew, err, None
+        e = sum((b - bh) * k for b, bh, k in zip(tab["b"], tab["bhat"], ks))
+        return ynew, error_norm(lu, e, y, ynew), None
 
     attempt = attempt_w if method == "ros34pw2" else attempt_ros2
     exponent = -1.0 / (METHODS[method][1] + 1)
