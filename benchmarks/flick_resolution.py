@@ -1,7 +1,7 @@
 """Resolution study of the flick itself (jaxflick.flick.run_flick).
 
     python benchmarks/flick_resolution.py [--resolution NH NF NB ...] [--rtol R]
-                                          [--stepper reuse|ros34pw2]
+                                          [--stepper reuse|ros34pw2] [--contact-width NM]
     python benchmarks/flick_resolution.py --report
 
 The flick of the `flick` stage (k_H = 0.25 from a 17 deg hook tilt, 15 ms, the default
@@ -13,7 +13,9 @@ Default resolutions: the quick one (20/12/100), then one change at a time from t
 (20/30/200): flagellum 12/30/60, body 100/200/400, hook 20/40 (80 on request). The change
 of each number is given against the next finer resolution of the same family, and with
 runs at a second `--rtol` (merged from the .json), against the tighter step control, and with
-runs of the third-order stepper (`--stepper ros34pw2`), against ROS2 at the same rtol. Writes
+runs of the third-order stepper (`--stepper ros34pw2`), against ROS2 at the same rtol, and
+with the steric penalty's onset rounded (`--contact-width`, nm; default `flick.CONTACT_WIDTH`)
+against kinked (0) at the same resolution, rtol and stepper. Writes
 results_flick_resolution.json after every run, results_flick_resolution.md at the end, and
 `--save-quick` (ts, ys of the quick run: the contact profile's input,
 `benchmarks/flick.py --profile --contact`).
@@ -67,7 +69,7 @@ def crossing(ts, y, level):
     return float(ts[i - 1] + f * (ts[i] - ts[i - 1]))
 
 
-def one(res, rtol, save, stepper="reuse"):
+def one(res, rtol, save, stepper="reuse", width_nm=F.CONTACT_WIDTH * 1e9):
     t0 = time.perf_counter()
     r = F.run_flick(
         K_H,
@@ -77,6 +79,7 @@ def one(res, rtol, save, stepper="reuse"):
         tilt=TILT,
         rtol=rtol,
         stepper=stepper,
+        contact_width=width_nm * 1e-9,
         progress=True,
     )
     t_flick = crossing(r.ts, r.flagellum_angle, 60.0)
@@ -87,6 +90,7 @@ def one(res, rtol, save, stepper="reuse"):
         resolution=list(res),
         rtol=rtol,
         stepper=stepper,
+        contact_width_nm=width_nm,
         flick_time_ms=1e3 * t_flick,
         max_hook_deg=float(np.max(r.hook_angle)),
         max_flagellum_deg=float(np.max(r.flagellum_angle)),
@@ -108,6 +112,7 @@ def main():
     ap.add_argument("--resolution", type=int, nargs=3, action="append", default=None)
     ap.add_argument("--rtol", type=float, default=1e-3)
     ap.add_argument("--stepper", choices=F.RUN_STEPPERS, default="reuse")
+    ap.add_argument("--contact-width", type=float, default=F.CONTACT_WIDTH * 1e9, help="nm")
     ap.add_argument("--save-quick", default="/tmp/flick_quick.npz", help="ts, ys of 20/12/100")
     ap.add_argument("--report", action="store_true", help="only the .md from the .json")
     args = ap.parse_args()
@@ -115,10 +120,13 @@ def main():
     load = os.getloadavg()[0]
     path = HERE / "results_flick_resolution.json"
     old = json.loads(path.read_text()) if path.exists() else {"rows": []}
-    rows = {(_key(r["resolution"]), r["rtol"], r.get("stepper", "reuse")): r for r in old["rows"]}
+    rows = {
+        (_key(r["resolution"]), r["rtol"], r["stepper"], r["contact_width_nm"]): r
+        for r in old["rows"]
+    }
     for res in todo:
-        row = one(res, args.rtol, args.save_quick, args.stepper)
-        rows[(_key(res), args.rtol, args.stepper)] = row
+        row = one(res, args.rtol, args.save_quick, args.stepper, args.contact_width)
+        rows[(_key(res), args.rtol, args.stepper, args.contact_width)] = row
         print(json.dumps(row), flush=True)
         path.write_text(json.dumps({"rows": list(rows.values())}, indent=1))
     lines = [
@@ -132,16 +140,19 @@ def main():
         "deflections over the run; the body's reorientation at the flick. A run ends at its "
         "duration or where the rod leaves the model (`hook_contact`). rtol: the step "
         "control (rtol = atol); stepper: ROS2 (`reuse`, the default) or the third-order "
-        "W-method ROS34PW2.",
+        "W-method ROS34PW2; penalty onset: the steric penalty's `contact_width` (0: kinked, "
+        "max(0, overlap); > 0: rounded, `flick.contact_ramp`).",
         "",
-        "| hook/flagellum/body | stepper | rtol | flick time (ms) | "
+        "| hook/flagellum/body | stepper | rtol | penalty onset (nm) | flick time (ms) | "
         "largest hook deflection (deg) | largest flagellum deflection (deg) | "
         "reorientation at the flick (deg) | run ends (ms) | steps | wall (min) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for (k, rt, st), r in sorted(rows.items(), key=lambda kv: (kv[0][2], -kv[0][1], kv[0][0])):
+    order = sorted(rows.items(), key=lambda kv: (kv[0][3], kv[0][2], -kv[0][1], kv[0][0]))
+    for (k, rt, st, cw), r in order:
         lines.append(
-            f"| {k} | {NAMES[st]} | {rt:g} | {r['flick_time_ms']:.2f} | {r['max_hook_deg']:.1f} | "
+            f"| {k} | {NAMES[st]} | {rt:g} | {cw:g} | {r['flick_time_ms']:.2f} | "
+            f"{r['max_hook_deg']:.1f} | "
             f"{r['max_flagellum_deg']:.1f} | {r['reorientation_deg']:.1f} | "
             f"{r['end_ms']:.1f}{' (left the model)' if r['stopped'] else ''} | {r['steps']} | "
             f"{r['wall_s'] / 60:.1f} |"
@@ -154,17 +165,30 @@ def main():
         "| family | coarse -> fine | " + " | ".join(t for _, t in METRICS) + " |",
         "|---|---|" + "---|" * len(METRICS),
     ]
-    rtols = sorted({rt for _, rt, _ in rows}, reverse=True)
-    keys = sorted({k for k, _, _ in rows})
+    rtols = sorted({rt for _, rt, _, _ in rows}, reverse=True)
+    keys = sorted({k for k, _, _, _ in rows})
+    widths = sorted({cw for _, _, _, cw in rows if cw > 0})
     ros2 = "reuse"
-    pairs = [(f, (_key(a), rt, ros2), (_key(b), rt, ros2)) for f, a, b in PAIRS for rt in rtols]
+    # the resolution, step-control and stepper families as they were studied: kinked onset
+    pairs = [
+        (f, (_key(a), rt, ros2, 0.0), (_key(b), rt, ros2, 0.0)) for f, a, b in PAIRS for rt in rtols
+    ]
     pairs += [
-        ("step control", (k, a, ros2), (k, b, ros2))
+        ("step control", (k, a, ros2, 0.0), (k, b, ros2, 0.0))
         for k in keys
         for i, a in enumerate(rtols)
         for b in rtols[i + 1 :]
     ]
-    pairs += [("stepper", (k, rt, ros2), (k, rt, "ros34pw2")) for k in keys for rt in rtols]
+    pairs += [
+        ("stepper", (k, rt, ros2, 0.0), (k, rt, "ros34pw2", 0.0)) for k in keys for rt in rtols
+    ]
+    pairs += [
+        ("penalty onset", (k, rt, st, 0.0), (k, rt, st, cw))
+        for k in keys
+        for rt in rtols
+        for st in NAMES
+        for cw in widths
+    ]
     for fam, a, b in pairs:
         ra, rb = rows.get(a), rows.get(b)
         if ra is None or rb is None:
@@ -172,6 +196,8 @@ def main():
         cells = [f"{100 * (rb[m] / ra[m] - 1):+.1f}%" for m, _ in METRICS]
         if fam == "stepper":
             what = f"{a[0]}, rtol {a[1]:g}: ROS2 -> ROS34PW2"
+        elif fam == "penalty onset":
+            what = f"{a[0]}, {NAMES[a[2]]}, rtol {a[1]:g}: kinked -> rounded {b[3]:g} nm"
         elif a[0] != b[0]:
             what = f"{a[0]} -> {b[0]} (rtol {a[1]:g})"
         else:

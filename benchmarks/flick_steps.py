@@ -23,7 +23,13 @@ quick resolution by default:
    ms from its first state with the steric contact active, found by a ROS2 run at rtol
    1e-3 saved every 0.1 ms).
 
-Writes benchmarks/results_flick_steps.md (`--methods`: its own section).
+5. `--rejections`: what makes the steppers reject through contact (the window of 4.): the
+   elementary step controller against the PI one, and the steric penalty's onset kinked
+   (`contact_width` = 0) against rounded (the default `flick.CONTACT_WIDTH`), each
+   against a ROS34PW2 reference at rtol 1e-7 of its own penalty; the forward run's
+   rejections under either controller.
+
+Writes benchmarks/results_flick_steps.md (`--methods`, `--rejections`: their own sections).
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ from jaxflick.rod._stepper import GAMMA  # noqa: E402
 HERE = Path(__file__).resolve().parent
 K_H, TORQUE, TILT = 1.0, 2000e-21, 0.05
 METHODS_HEADER = "## ROS2 against ROS34PW2"
+REJECTIONS_HEADER = "## What makes the steppers reject"
 
 
 def swimmer(res, stretch=1.0, k_h=K_H, motor=None):
@@ -160,9 +167,9 @@ def equal_accuracy(rows):
     )
 
 
-def main_methods(args):
-    res = tuple(args.resolution)
-    forward = swimmer(res)
+def contact_start(res):
+    """(the k_H = 0.25 flick's swimmer, its first saved state (0.1 ms saves, ROS2 at rtol
+    1e-3) with the steric contact active, and that time)."""
     law = Motor(TORQUE, knee_hz=1700.0, zero_hz=3400.0)  # run_flick's default motor
     flicker = swimmer(res, k_h=0.25, motor=law)
     ts = np.arange(0.0, 15e-3 + 1e-9, 1e-4)
@@ -173,7 +180,94 @@ def main_methods(args):
     pre = F.simulate(flicker, ts, tilt=0.3, rtol=1e-3, atol=1e-3, chunk=10, stop=touching)
     if not np.isfinite(pre.stop_time):
         raise RuntimeError("the k_H = 0.25 flick never touched within 15 ms")
-    t_c, v_c = pre.stop_time, jnp.asarray(pre.ys[-1])
+    return flicker, jnp.asarray(pre.ys[-1]), pre.stop_time
+
+
+def main_rejections(args):
+    res = tuple(args.resolution)
+    flicker, v_c, t_c = contact_start(res)
+    kinked = eqx.tree_at(lambda m: m.contact_width, flicker, jnp.asarray(0.0))
+    ts_c = np.linspace(t_c, t_c + 5e-4, 6)
+    ts_f = np.linspace(0.0, args.window, 5)
+    forward = swimmer(res)
+
+    def one(model, ts, stepper, rtol, controller, state0=None):
+        kw = dict(state0=state0, tilt=TILT, rtol=rtol, atol=rtol, stepper=stepper,
+                  controller=controller, chunk=ts.size - 1, max_steps=400_000)  # fmt: skip
+        t0 = time.perf_counter()
+        F.simulate(model, ts[0] + (ts - ts[0]) * 1e-6, **kw)  # compiles
+        compile_s = time.perf_counter() - t0
+        sol = F.simulate(model, ts, **kw)
+        x = np.asarray(F.lab_rod(model, jnp.asarray(sol.ys[-1]))[0])
+        print(stepper, rtol, controller, sol.num_steps, sol.num_rejected, flush=True)
+        return dict(acc=sol.num_steps, rej=sol.num_rejected, wall=sol.wall_time,
+                    compile=compile_s, x=x)  # fmt: skip
+
+    refs = {
+        w: one(m, ts_c, "ros34pw2", 1e-7, "pi", v_c)
+        for w, m in (("kinked", kinked), ("rounded", flicker))
+    }
+    model_change = 1e9 * float(np.max(np.linalg.norm(refs["rounded"]["x"] - refs["kinked"]["x"],
+                                                     axis=1)))  # fmt: skip
+    cases = [
+        ("ROS34PW2", "ros34pw2", "kinked", "i"),
+        ("ROS34PW2", "ros34pw2", "kinked", "pi"),
+        ("ROS34PW2", "ros34pw2", "rounded", "i"),
+        ("ROS34PW2", "ros34pw2", "rounded", "pi"),
+        ("ROS2", "reuse", "kinked", "i"),
+        ("ROS2", "reuse", "rounded", "pi"),
+    ]
+    lines = [
+        REJECTIONS_HEADER + " (`python benchmarks/flick_steps.py --rejections`)",
+        "",
+        f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; rtol = "
+        f"atol = 1e-3. Through contact: the k_H = 0.25 flick, 0.5 ms from its first contact "
+        f"state (t = {t_c * 1e3:.1f} ms); the penalty's onset kinked (`contact_width` = 0, "
+        f"max(0, overlap)) or rounded over {float(flicker.contact_width) * 1e9:g} nm "
+        "(`flick.contact_ramp`, the default); the error is the largest node distance at the "
+        "end to a ROS34PW2 run at rtol 1e-7 of the same penalty. Wall times compilation "
+        "apart, 2 shared cores.",
+        "",
+        "| stepper | penalty onset | step controller | accepted | rejected | attempts | wall (s) "
+        "| error at the end (nm) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    rows = {}
+    for name, stepper, onset, ctrl in cases:
+        r = one(flicker if onset == "rounded" else kinked, ts_c, stepper, 1e-3, ctrl, v_c)
+        err = 1e9 * float(np.max(np.linalg.norm(r["x"] - refs[onset]["x"], axis=1)))
+        rows[name, onset, ctrl] = r
+        lines.append(f"| {name} | {onset} | {ctrl.upper()} | {r['acc']} | {r['rej']} | "
+                     f"{r['acc'] + r['rej']} | {r['wall']:.1f} | {err:.2f} |")  # fmt: skip
+    old, new = rows["ROS34PW2", "kinked", "i"], rows["ROS34PW2", "rounded", "pi"]
+    o2 = rows["ROS2", "kinked", "i"]
+    lines += [
+        "",
+        f"The two penalties' references differ by {model_change:.2f} nm at the end (the "
+        "rounding's effect on the motion). Rounded onset and PI control together: "
+        f"{old['acc'] + old['rej']} -> {new['acc'] + new['rej']} ROS34PW2 attempts, "
+        f"{old['wall'] / new['wall']:.1f}x less wall time; against ROS2 as it was (kinked, "
+        f"elementary controller) {o2['wall'] / new['wall']:.1f}x.",
+        "",
+        f"**Forward run** (k_H = {K_H}, from a {np.degrees(TILT):.1f} deg tilt, first "
+        f"{args.window * 1e3:g} ms; no contact)",
+        "",
+        "| stepper | step controller | accepted | rejected | wall (s) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, stepper in (("ROS2", "reuse"), ("ROS34PW2", "ros34pw2")):
+        for ctrl in ("i", "pi"):
+            r = one(forward, ts_f, stepper, 1e-3, ctrl)
+            lines.append(f"| {name} | {ctrl.upper()} | {r['acc']} | {r['rej']} | "
+                         f"{r['wall']:.1f} |")  # fmt: skip
+    _replace_section(HERE / "results_flick_steps.md", REJECTIONS_HEADER, lines)
+    print("\n".join(lines))
+
+
+def main_methods(args):
+    res = tuple(args.resolution)
+    forward = swimmer(res)
+    flicker, v_c, t_c = contact_start(res)
     cases = (
         (f"forward run (k_H = {K_H}, from a {np.degrees(TILT):.1f} deg tilt, first "
          f"{args.window * 1e3:g} ms)", forward, np.linspace(0.0, args.window, 5), None),
@@ -209,9 +303,12 @@ def main():
     ap.add_argument("--window", type=float, default=4e-3, help="s, tables 1 and 3")
     ap.add_argument("--long", type=float, default=20e-3, help="s, table 2")
     ap.add_argument("--methods", action="store_true", help="ROS2 against ROS34PW2 (4.)")
+    ap.add_argument("--rejections", action="store_true", help="what makes them reject (5.)")
     args = ap.parse_args()
     if args.methods:
         return main_methods(args)
+    if args.rejections:
+        return main_rejections(args)
     res = tuple(args.resolution)
     ts = np.linspace(0.0, args.window, 5)
     lines = [

@@ -363,6 +363,47 @@ def test_hook_contact_detects_a_loop(model):
     assert clear < 0.05
 
 
+def test_contact_ramp_rounds_only_the_onset(model):
+    """`contact_ramp` r(z, w): exactly max(0, z) for |z| >= w, 2 w (u^3 - u^4 / 2) with u = (z
+    + w) / (2 w) between (r(0) = 3 w / 16, r(-w / 2) = 2 w (1/64 - 1/512)); r^2 has a
+    continuous second derivative at z = +-w (0 and 2 on both sides; the kinked max(0, z)^2
+    jumps from 0 to 2 at 0); w = 0 is max(0, z) with finite gradients. The swimmer's energy
+    with its default w equals the kinked one's where every overlap is beyond w (the tip
+    laid 20 nm beside the hook's middle) and is zero while every gap exceeds w; a bad
+    `contact_width` is refused by name."""
+    import jax
+
+    from jaxflick.flick._model import contact_energy
+
+    w = 2e-10
+    z = jnp.array([-3 * w, -w, -0.5 * w, 0.0, 0.5 * w, w, 4 * w])
+    r = np.asarray(F.contact_ramp(z, w))
+    u = lambda zz: (zz + w) / (2 * w)  # noqa: E731
+    inner = [2 * w * (u(zz) ** 3 - u(zz) ** 4 / 2) for zz in (-0.5 * w, 0.0, 0.5 * w)]
+    np.testing.assert_allclose(r, [0, 0, *inner, w, 4 * w], rtol=1e-14, atol=1e-30)
+    assert r[3] == pytest.approx(3 * w / 16, rel=1e-14)
+    assert r[2] == pytest.approx(2 * w * (1 / 64 - 1 / 512), rel=1e-14)
+    e2 = jax.grad(jax.grad(lambda zz: F.contact_ramp(zz, w) ** 2))
+    for edge, value in ((-w, 0.0), (w, 2.0)):
+        for side in (-1e-9, 1e-9):
+            assert float(e2(edge * (1 + side))) == pytest.approx(value, abs=1e-6)
+    k2 = jax.grad(jax.grad(lambda zz: F.contact_ramp(zz, 0.0) ** 2))
+    assert float(k2(-1e-12)) == 0.0 and float(k2(1e-12)) == 2.0
+    np.testing.assert_array_equal(np.asarray(F.contact_ramp(z, 0.0)), np.maximum(z, 0.0))
+    assert np.all(np.isfinite(np.asarray(jax.vmap(jax.grad(F.contact_ramp))(z, 0.0 * z))))
+    assert float(model.contact_width) == F.CONTACT_WIDTH
+    tip = jnp.array([0.5 * float(HOOK.length), 20e-9, 0.0])
+    x = model.rod.x_ref.at[-1].set(tip)
+    kinked = eqx.tree_at(lambda m: m.contact_width, model, jnp.asarray(0.0))
+    assert float(contact_energy(model, x)) == pytest.approx(
+        float(contact_energy(kinked, x)), rel=1e-12
+    )
+    assert float(contact_energy(model, x)) > 0
+    assert float(contact_energy(model, model.rod.x_ref)) == 0.0
+    with pytest.raises(ValueError, match="contact_width"):
+        F.flick_swimmer(n_hook=4, n_flagellum=4, n_body=60, contact_width=-1e-10)
+
+
 @pytest.mark.validation
 def test_contact_forces_are_internal_and_repel(model):
     """No contact in the reference; the flagellum's tip put 20 nm beside the hook's middle is

@@ -171,3 +171,48 @@ def test_ros34pw2_reverse_mode_gradient_matches_finite_differences():
     d = 1e-6
     fd = float((end(1.3 + d) - end(1.3 - d)) / (2 * d))
     assert abs(g - fd) < 1e-7 * abs(fd)
+
+
+def test_rounded_penalty_onset_is_stepped_over_and_pi_control_damps_rejections():
+    """A particle driven at unit speed into a penalty wall, y' = 1 - K r(y - 1) (K = 1e6; r
+    = `flick.contact_ramp`), rests where K r = 1. With the kinked r = max(0, z) every step
+    across the kink takes the stiffness K explicitly (it is not in the step's J): the
+    linearly implicit steppers pay for it: ROS2 needs > 10^4 attempts for 3 time units,
+    ROS34PW2 over twice what it needs with the onset rounded over w = 1e-5 (10x the resting
+    overlap 1/K), where both take < 400 attempts and rest at r = 1/K to 1e-9. On van der
+    Pol (mu = 10, ROS34PW2, rtol 1e-3) the PI controller rejects fewer attempts than the
+    elementary one for about as many accepted steps (module doc)."""
+    from jaxflick.flick import contact_ramp
+
+    K, ts = 1e6, jnp.array([1.5, 3.0])
+    kw = dict(rtol=1e-4, atol=1e-4, dt0=1e-3, max_steps=200_000)
+    for method in ("ros2", "ros34pw2"):
+        attempts = {}
+        for w in (0.0, 1e-5):
+            f = lambda t, y: 1.0 - K * contact_ramp(y - 1.0, w)  # noqa: E731
+            ys, st = R.rosenbrock_solve(f, 0.0, jnp.array([0.0]), ts, method=method, **kw)
+            attempts[w] = int(st["accepted"]) + int(st["rejected"])
+        r = np.asarray(contact_ramp(ys[:, 0] - 1.0, 1e-5))
+        np.testing.assert_allclose(r, 1.0 / K, rtol=0, atol=1e-9)
+        assert attempts[1e-5] < 400, (method, attempts)
+        assert attempts[0.0] > (1e4 if method == "ros2" else 2 * attempts[1e-5]), attempts
+
+    def vdp(t, y):
+        return jnp.array([y[1], 10.0 * (1 - y[0] ** 2) * y[1] - y[0]])
+
+    runs = {
+        c: R.rosenbrock_solve(vdp, 0.0, jnp.array([2.0, 0.0]), jnp.array([20.0]), rtol=1e-3,
+                              atol=1e-3, dt0=1e-4, method="ros34pw2", controller=c)
+        for c in R.CONTROLLERS
+    }  # fmt: skip
+    (y_pi, s_pi), (y_i, s_i) = runs["pi"], runs["i"]
+    assert int(s_pi["rejected"]) < int(s_i["rejected"])
+    assert int(s_pi["accepted"]) < 1.2 * int(s_i["accepted"])
+    np.testing.assert_allclose(np.asarray(y_pi), np.asarray(y_i), atol=5e-3)
+    try:
+        R.rosenbrock_solve(vdp, 0.0, jnp.array([2.0, 0.0]), ts, rtol=1e-3, atol=1e-3,
+                           dt0=1e-4, controller="p")  # fmt: skip
+    except ValueError as err:
+        assert "controller" in str(err) and "pi" in str(err)
+    else:
+        raise AssertionError("controller='p' accepted")

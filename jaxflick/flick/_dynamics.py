@@ -33,7 +33,7 @@ import numpy as np
 
 from .._validate import check_range
 from ..geometry import qaxisangle, qconj, qdot_from_omega, qmul, qnormalize, qrotate
-from ..rod import rosenbrock_solve
+from ..rod import CONTROLLERS, rosenbrock_solve
 from ..stokes import rigid_modes
 from ._model import (
     FlickSwimmer,
@@ -354,7 +354,18 @@ STEPPERS = ("reuse", "baseline", "ros34pw2")
 
 @eqx.filter_jit
 def _integrate(
-    model, t0, v0, ts, rtol, atol, dt0, dt_max, max_steps, stepper="reuse", jacobian="coloured"
+    model,
+    t0,
+    v0,
+    ts,
+    rtol,
+    atol,
+    dt0,
+    dt_max,
+    max_steps,
+    stepper="reuse",
+    jacobian="coloured",
+    controller="pi",
 ):
     if stepper == "baseline":  # matrices at every evaluation of f (two per accepted step)
         fun, derivs, aux = (
@@ -383,6 +394,7 @@ def _integrate(
         derivs=derivs,
         aux=aux,
         method="ros34pw2" if stepper == "ros34pw2" else "ros2",
+        controller=controller,
     )
     return ys, st
 
@@ -433,6 +445,7 @@ def simulate(
     progress: bool = False,
     stepper: str = "reuse",
     jacobian: str = "coloured",
+    controller: str = "pi",
     throw: bool = True,
 ) -> FlickSolution:
     """Integrate the swimmer over the save times `ts` (s, strictly increasing).
@@ -454,8 +467,10 @@ def simulate(
     with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md), `jacobian`
     ("coloured": the banded elastic part by 22 directional derivatives, `elastic_jacobian`,
     the contact part through the rod nodes' positions and only while in contact; "dense":
-    jacfwd over the whole state; equal to round-off), `throw` (raise on a failure; False:
-    return the states of the chunks before it, with the failure's code in `result`).
+    jacfwd over the whole state; equal to round-off), `controller` (step-size control,
+    `jaxflick.rod.rosenbrock_solve`: "pi" or the elementary "i"), `throw` (raise on a
+    failure; False: return the states of the chunks before it, with the failure's code in
+    `result`).
     **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).
     **Raises:** `RuntimeError` with the reason (`SIMULATE_RESULTS`) when a chunk fails and
     `throw` is True.
@@ -471,6 +486,8 @@ def simulate(
         raise ValueError(f"stepper = {stepper!r} invalid; valid: {STEPPERS}")
     if jacobian not in ("coloured", "dense"):
         raise ValueError(f"jacobian = {jacobian!r} invalid; valid: 'coloured', 'dense'")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller = {controller!r} invalid; valid: {CONTROLLERS}")
     if not isinstance(throw, bool):
         raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")
     v = initial_state(model, tilt) if state0 is None else jnp.asarray(state0)
@@ -500,6 +517,7 @@ def simulate(
             int(max_steps),
             stepper,
             jacobian,
+            controller,
         )
         ys = np.asarray(ys)
         result = 1 if bool(st["hit_max_steps"]) else 0 if np.all(np.isfinite(ys)) else 2

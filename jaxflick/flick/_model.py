@@ -45,9 +45,15 @@ __all__ = [
     "swimmer_rod",
     "hydro_matrices",
     "full_mobility",
+    "CONTACT_WIDTH",
+    "contact_ramp",
     "contact_energy",
     "contact_forces",
 ]
+
+#: m, the default rounding of the contact penalty's onset (`contact_ramp`): 2% of the hook's
+#: radius, small against the 1 nm a 200 pN load pushes a node into contact
+CONTACT_WIDTH = 2e-10
 
 
 class FlickSwimmer(eqx.Module):
@@ -61,7 +67,8 @@ class FlickSwimmer(eqx.Module):
     relative to the body; its torque-speed law in Hz, `motor_torque_at`), `hook_stiffness`
     (EI(t)), `hook_twist_ratio` (GJ / EI of the hook),
     `body` (the CellBody), `gap`, `contact_stiffness` (N/m, the steric penalty of
-    `contact_energy`; 0: none), `interaction` (static; False drops the body-rod
+    `contact_energy`; 0: none), `contact_width` (m, the rounding of its onset,
+    `contact_ramp`), `interaction` (static; False drops the body-rod
     hydrodynamic interaction, the paper's Eq 7 assumption, to isolate its effect).
     """
 
@@ -78,6 +85,7 @@ class FlickSwimmer(eqx.Module):
     body: CellBody
     gap: jnp.ndarray
     contact_stiffness: jnp.ndarray
+    contact_width: jnp.ndarray
     interaction: bool = eqx.field(static=True, default=True)
 
     @property
@@ -191,6 +199,7 @@ def flick_swimmer(
     body_eps_ratio: float = BODY_EPS_RATIO,
     gap: float = 0.0,
     contact_stiffness: float = 0.2,
+    contact_width: float = CONTACT_WIDTH,
     interaction: bool = True,
 ) -> FlickSwimmer:
     """Build the coupled swimmer (module doc); defaults Table I, hook EI = hook.EI.
@@ -207,7 +216,9 @@ def flick_swimmer(
     `body_eps_ratio` (body blob / point spacing, in (0, 2]), `gap` (body pole to hook base, m,
     in [0, L_H]), `contact_stiffness` (N/m, in [0, 100]: steric repulsion of the rod from
     itself and from the body, `contact_energy`; the default 0.2 N/m lets 200 pN (the
-    motor torque over the hook radius) push a node only 1 nm into contact), `interaction`
+    motor torque over the hook radius) push a node only 1 nm into contact), `contact_width`
+    (m, in [0, 2e-9]: the penalty's onset rounded over overlaps in [-w, w], `contact_ramp`;
+    0: the kinked max(0, overlap)), `interaction`
     (True: the body's and the rod's flows act on each other, the full model; False: each
     moves in its own flow only, as the paper's rigid-flagellum model assumes).
     **Returns:** `FlickSwimmer`.
@@ -223,6 +234,7 @@ def flick_swimmer(
     check_range("body_eps_ratio", body_eps_ratio, high=2.0)
     check_range("gap", gap, low_inclusive=True, high=float(hook.length), unit="m")
     check_range("contact_stiffness", contact_stiffness, low_inclusive=True, high=100.0, unit="N/m")
+    check_range("contact_width", contact_width, low_inclusive=True, high=2e-9, unit="m")
     if not isinstance(interaction, bool):
         raise ValueError(f"interaction = {interaction!r} is invalid: it must be True or False")
     if int(n_body) < 50:
@@ -247,6 +259,7 @@ def flick_swimmer(
         body=body,
         gap=jnp.asarray(float(gap)),
         contact_stiffness=jnp.asarray(float(contact_stiffness)),
+        contact_width=jnp.asarray(float(contact_width)),
         interaction=interaction,
     )
 
@@ -270,19 +283,41 @@ def body_level(model: FlickSwimmer, x, r):
     return jnp.sqrt(jnp.sum(((x - mesh.body_center(body, model.gap)) / semi) ** 2, -1))
 
 
+def contact_ramp(z, width):
+    """The penalty's overlap measure: max(0, z) with its kink rounded over |z| < `width` (m).
+
+    r(z) = 0 for z <= -w, z for z >= w, and 2 w (u^3 - u^4 / 2) with u = (z + w) / (2 w)
+    between: r' = 3 u^2 - 2 u^3 rises smoothly from 0 to 1, so the energy r^2 has a
+    continuous second derivative (the contact stiffness grows from 0 to k over 2 w instead
+    of jumping to k at z = 0). Outside |z| < w it is exactly max(0, z); w = 0 gives max(0, z).
+    """
+    w = jnp.asarray(width, dtype=jnp.result_type(z, float))
+    ws = jnp.where(w > 0, w, 1.0)
+    u = jnp.clip((z + w) / (2 * ws), 0.0, 1.0)
+    inner = 2 * ws * (u**3 - 0.5 * u**4)
+    return jnp.where(z >= w, z, jnp.where(z <= -w, 0.0, inner))
+
+
 def contact_energy(model: FlickSwimmer, x):
     """Steric penalty (J) keeping the rod out of itself and out of the body (body axes, m).
 
-    E = k/2 [sum over the pairs of `contact_pairs` of max(0, r_i + r_j - d_ij)^2 + sum over
-    nodes with s_k > 2 r_k (the hook's root sits in the body) of max(0, (1 - rho_k) (b +
-    r_k))^2], rho_k of `body_level`: the body inflated by the node's radius. Central pair
-    forces, so the contact loads are internal: the swimmer stays force- and torque-free.
+    E = k/2 [sum over the pairs of `contact_pairs` of r(r_i + r_j - d_ij)^2 + sum over
+    nodes with s_k > 2 r_k (the hook's root sits in the body) of r((1 - rho_k) (b +
+    r_k))^2], rho_k of `body_level`: the body inflated by the node's radius; r =
+    `contact_ramp` with the model's `contact_width` w, max(0, overlap) for overlaps beyond
+    w. The rounded onset keeps the right-hand side's Jacobian continuous as a contact opens
+    or closes: with the kink, the stiffness k (times the nodes' mobility, ~1e9 / s) appears
+    within a step that the step's Jacobian did not see, and the linearly implicit stepper
+    must cut the step to tens of ns at every such event (benchmarks/results_flick_steps.md).
+    Central pair forces, so the contact loads are internal: the swimmer stays force- and
+    torque-free. Exactly zero while every gap exceeds w.
     """
     s, r, far = contact_pairs(model)
     d = jnp.sqrt(jnp.sum((x[:, None, :] - x[None, :, :]) ** 2, -1) + 1e-30)
-    pair = jnp.where(far, jnp.maximum(r[:, None] + r[None, :] - d, 0.0), 0.0)
+    w = model.contact_width
+    pair = jnp.where(far, contact_ramp(r[:, None] + r[None, :] - d, w), 0.0)
     rho = body_level(model, x, r)
-    wall = jnp.where(s > 2 * r, jnp.maximum(1.0 - rho, 0.0) * (model.body.b + r), 0.0)
+    wall = jnp.where(s > 2 * r, contact_ramp((1.0 - rho) * (model.body.b + r), w), 0.0)
     return 0.5 * model.contact_stiffness * (0.5 * jnp.sum(pair**2) + jnp.sum(wall**2))
 
 

@@ -11,7 +11,7 @@ from .._validate import check_range
 from ..params import MOTOR_TORQUE_TYPICAL, CellBody, Flagellum, Fluid, Hook, Motor
 from . import _analysis as A
 from ._dynamics import FlickSolution, simulate
-from ._model import FlickSwimmer, flick_swimmer
+from ._model import CONTACT_WIDTH, FlickSwimmer, flick_swimmer
 from ._stiffness import ConstantStiffness, WindingStiffness
 
 __all__ = ["RESOLUTIONS", "RUN_MOTOR", "RUN_STEPPERS", "FlickRun", "run_flick"]
@@ -95,6 +95,7 @@ def run_flick(
     tilt: float = 0.05,
     rtol: float = 1e-3,
     stepper: str = "reuse",
+    contact_width: float = CONTACT_WIDTH,
     stop_when_invalid: bool = True,
     progress: bool = False,
     cache: bool = True,
@@ -111,14 +112,15 @@ def run_flick(
     `tau`: `WindingStiffness`),
     `body` (default Table I), `resolution` (a `RESOLUTIONS` name or (n_hook, n_flagellum,
     n_body)), `tilt` (initial hook deflection, rad), `rtol` (step control, rtol = atol, in
-    (0, 0.1]: 1e-3 delays the k_H = 0.25 flick by ~10% against 1e-4, whose damping of the
-    growing mode is smaller; benchmarks/results_flick_resolution.md), `stepper` ("reuse":
-    ROS2, or "ros34pw2": the third-order W-method, fewer and costlier steps, worth it at
-    tight tolerances; `simulate`, benchmarks/results_flick_steps.md),
-    `stop_when_invalid` (end the run at the first saved state outside the model,
-    `hook_contact`: a hook kinked tighter than its radius, or contacts pressed in by more
-    than half the radii (clearance < 0.5, wall < 0.9) where the steric penalty no longer
-    holds), `progress`, `cache` (on-disk, keyed by every argument).
+    (0, 0.1]: with ROS2, 1e-3 delays the k_H = 0.25 flick by ~10% against 1e-4, whose
+    damping of the growing mode is smaller; benchmarks/results_flick_resolution.md),
+    `stepper` ("reuse": ROS2, or "ros34pw2": the third-order W-method, fewer and costlier
+    steps, its flick time converged at rtol 1e-3 already; `simulate`,
+    benchmarks/results_flick_steps.md), `contact_width` (m, the steric penalty's rounded
+    onset, `flick_swimmer`; 0: kinked), `stop_when_invalid` (end the run at the first saved
+    state outside the model, `hook_contact`: a hook kinked tighter than its radius, or
+    contacts pressed in by more than half the radii (clearance < 0.5, wall < 0.9) where the
+    steric penalty no longer holds), `progress`, `cache` (on-disk, keyed by every argument).
     **Returns:** dict of arrays: `ts`, `hook_angle`, `flagellum_angle`, `reorientation`
     (deg), `centre`, `axis` (T, 3), `rod_x` (T, N+1, 3), `ys` (flat states), `k_h_t` (k_H at
     each saved time), `motor_rate` (Hz, relative to the body), `stop_time` (s, nan if
@@ -168,6 +170,7 @@ def run_flick(
         n_hook=res[0],
         n_flagellum=res[1],
         n_body=res[2],
+        contact_width=contact_width,
     )
     ts = np.linspace(0.0, float(duration), int(n_save))
 
@@ -210,6 +213,7 @@ def run_flick(
         tilt=float(tilt),
         rtol=float(rtol),
         stepper=stepper,
+        contact_width=float(contact_width),
     )
     arr = cached_arrays("flick_run", key, compute, enabled=cache)
     ts = ts[: arr["ys"].shape[0]]

@@ -42,6 +42,7 @@ from ._elastic import straight_rod as straight_rod
 from ._local_drag import LocalDragCoupling as LocalDragCoupling
 from ._local_drag import local_drag as local_drag
 from ._local_drag import node_lengths as node_lengths
+from ._stepper import CONTROLLERS as CONTROLLERS
 from ._stepper import rosenbrock_solve as rosenbrock_solve
 
 __all__ = [
@@ -76,5 +77,6 @@ __all__ = [
     "helix_rod",
     "rod_from_shape",
     "straight_rod",
+    "CONTROLLERS",
     "rosenbrock_solve",
 ]

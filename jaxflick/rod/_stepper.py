@@ -11,10 +11,20 @@ W = I - gamma h J (one LU per attempted step):
     first-order y + k1).
 (error estimate filtered as W^{-1} e, Shampine's device, because the raw estimate does not
 vanish on very stiff components). ROS2 is L-stable and second order for any J (a W-method),
-so the step is limited by accuracy on the motion, not by
-the stiff modes. Step control: e scaled by atol + rtol |y| (RMS), h_new = h min(2, max(0.2,
-0.9 err^{-1/2})); a step with err > 1 is rejected. After each accepted step `project` (e.g.
-quaternion renormalization) is applied.
+so the step is limited by accuracy on the motion, not by the stiff modes.
+
+Step control: e scaled by atol + rtol |y| (RMS); a step with err > 1 is rejected. With k =
+(order of the estimate) + 1, the PI controller (`controller="pi"`, the default; Gustafsson,
+Lundh & Soderlind 1988, BIT 28, 270; Hairer, Norsett & Wanner I, §II.4) sets, after an
+accepted step, h_new = h min(2, max(0.2, (theta / err_n)^{0.7/k} (err_{n-1} / theta)^{0.4/k}))
+with theta = 0.9^k (the error the elementary controller settles at, so both take the same
+steps where the error is smooth) and err_{n-1} the previous accepted step's (floored at
+1e-4; theta if that step was cut short by dt_max or a save time), without growth on the step
+after a rejection; after a rejected one h_new = h max(0.2, 0.9 err^{-1/k}). The elementary
+controller (`"i"`): h_new = h min(2, max(0.2, 0.9 err^{-1/k})) after either; at the accuracy
+limit it alternates accepted and rejected attempts (each accepted step grows h until the
+next is rejected), which the PI term damps (benchmarks/results_flick_steps.md). After each
+accepted step `project` (e.g. quaternion renormalization) is applied.
 
 ROS34PW2 (`method="ros34pw2"`), s = 4 stages in the form of Hairer & Wanner (7.4), W = I -
 gamma h J:
@@ -22,13 +32,12 @@ gamma h J:
             + g_i h^2 f_t,   a_i = sum_j alpha_ij, g_i = gamma + sum_{j<i} gamma_ij,
     y_{n+1} = y + sum b_i k_i, error estimate e = sum (b_i - bhat_i) k_i (filtered as above).
 Third order for any J (a W-method), L-stable and stiffly accurate; its embedded method is
-second order, so the step is controlled by a second-order error (h_new ~ err^{-1/3}) where
-ROS2's is controlled by a first-order one: at tight tolerances it needs far fewer steps,
-each with three more evaluations of f. Its f is evaluated at the accepted state (no lagged
-`aux`: a lag would cost an order). It is for tight tolerances: at rtol >= 1e-3 it rejects
-many attempts in stiff transients (a coupled swimmer's initial layer and contacts, with the
-matrices frozen in J), so at the same rtol ROS2 is cheaper there, though less accurate
-(benchmarks/results_flick_steps.md).
+second order, so the step is controlled by a second-order error (h ~ err^{1/3}) where
+ROS2's is controlled by a first-order one: it needs far fewer steps, each with three more
+evaluations of f. Its f is evaluated at the accepted state (no lagged `aux`: a lag would
+cost an order). Both are linearly implicit: a stiff term that switches on within a step
+(a penalty's kink) is outside the step's J and is taken explicitly, so such right-hand
+sides need their kinks rounded (`jaxflick.flick.contact_ramp`).
 
 Two loop forms: `while` (lax.while_loop, stops when done; forward-mode differentiable) and
 `scan` (a fixed `max_steps` lax.scan with finished iterations skipped by lax.cond and each
@@ -57,6 +66,8 @@ ROS34PW2 = dict(
 )  # fmt: skip
 #: methods of `rosenbrock_solve`: their order of accuracy and of the error estimate
 METHODS = {"ros2": (2, 1), "ros34pw2": (3, 2)}
+#: step-size controllers of `rosenbrock_solve` (module doc)
+CONTROLLERS = ("pi", "i")
 
 
 def rosenbrock_solve(
@@ -76,6 +87,7 @@ def rosenbrock_solve(
     derivs=None,
     aux=None,
     method="ros2",
+    controller="pi",
 ):
     """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
 
@@ -90,12 +102,14 @@ def rosenbrock_solve(
     next step. y_{n+1} - (y_n + k1) = O(h^2) on the non-stiff components, so the lag adds
     O(h^3) to the local error and the method stays second order; with "ros34pw2" it is
     evaluated at every stage point and at each accepted state), `method` ("ros2" or
-    "ros34pw2", module doc).
+    "ros34pw2"), `controller` ("pi" or "i"; module doc).
     **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps,
     h_next (the step the controller proposes next, to continue a run)).
     """
     if method not in METHODS:
         raise ValueError(f"method = {method!r} invalid; valid: {tuple(METHODS)}")
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller = {controller!r} invalid; valid: {CONTROLLERS}")
     ts = jnp.asarray(ts, dtype=jnp.float64)
     n = y0.shape[0]
     eye = jnp.eye(n, dtype=y0.dtype)
@@ -157,7 +171,21 @@ def rosenbrock_solve(
         return ynew, error_norm(lu, e, y, ynew), None
 
     attempt = attempt_w if method == "ros34pw2" else attempt_ros2
-    exponent = -1.0 / (METHODS[method][1] + 1)
+    k_ctrl = METHODS[method][1] + 1.0
+    target = 0.9**k_ctrl  # the error the elementary controller settles at on a smooth problem
+
+    def step_factor(err, ok, err_prev, after_reject):
+        """h_new / h from this attempt's scaled error (module doc)."""
+        err = jnp.maximum(err, 1e-10)
+        if controller == "i":
+            return jnp.clip(0.9 * err ** (-1.0 / k_ctrl), 0.2, 2.0)
+        grow = jnp.where(after_reject, 1.0, 2.0)
+        pi = (target / err) ** (0.7 / k_ctrl) * (err_prev / target) ** (0.4 / k_ctrl)
+        return jnp.where(
+            ok,
+            jnp.clip(pi, 0.2, grow),
+            jnp.clip(0.9 * err ** (-1.0 / k_ctrl), 0.2, 1.0),
+        )
 
     nsave = ts.shape[0]
     ys0 = jnp.zeros((nsave, n), y0.dtype)
@@ -178,6 +206,8 @@ def rosenbrock_solve(
         hmin=jnp.asarray(jnp.inf),
         hmax=jnp.asarray(0.0),
         k=jnp.asarray(0),
+        err_prev=jnp.asarray(1.0),
+        after_reject=jnp.asarray(False),
     )
 
     def record(c):
@@ -201,7 +231,7 @@ def rosenbrock_solve(
         # step sizes are not differentiated (gradients are those of the discrete scheme
         # on its accepted step sequence)
         errs = jax.lax.stop_gradient(err)
-        fac = jnp.clip(0.9 * jnp.where(errs > 0, errs, 1e-10) ** exponent, 0.2, 2.0)
+        fac = step_factor(errs, ok, c["err_prev"], c["after_reject"])
         clipped = h < c["h"]
         hnext = jnp.where(ok & clipped, jnp.maximum(c["h"], h * fac), h * fac)
 
@@ -219,11 +249,14 @@ def rosenbrock_solve(
                 acc=c["acc"] + 1,
                 hmin=jnp.minimum(c["hmin"], h),
                 hmax=jnp.maximum(c["hmax"], h),
+                # a step cut short (dt_max, a save time) says nothing of the error trend
+                err_prev=jnp.where(clipped, target, jnp.maximum(errs, 1e-4)),
+                after_reject=jnp.asarray(False),
             )
             return record(c)
 
         def reject(c):
-            return dict(c, rej=c["rej"] + 1)
+            return dict(c, rej=c["rej"] + 1, after_reject=jnp.asarray(True))
 
         c = jax.lax.cond(ok, accept, reject, c)
         return dict(c, h=hnext, k=c["k"] + 1)
