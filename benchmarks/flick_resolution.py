@@ -167,20 +167,30 @@ def main():
     ]
     rtols = sorted({rt for _, rt, _, _ in rows}, reverse=True)
     keys = sorted({k for k, _, _, _ in rows})
-    widths = sorted({cw for _, _, _, cw in rows if cw > 0})
+    widths = sorted({cw for _, _, _, cw in rows})
     ros2 = "reuse"
-    # the resolution, step-control and stepper families as they were studied: kinked onset
+    # resolution and step-control families for each stepper and penalty onset; then ROS2 ->
+    # ROS34PW2 and kinked -> rounded at the same resolution and rtol
     pairs = [
-        (f, (_key(a), rt, ros2, 0.0), (_key(b), rt, ros2, 0.0)) for f, a, b in PAIRS for rt in rtols
+        (f, (_key(a), rt, st, cw), (_key(b), rt, st, cw))
+        for f, a, b in PAIRS
+        for rt in rtols
+        for st in NAMES
+        for cw in widths
     ]
     pairs += [
-        ("step control", (k, a, ros2, 0.0), (k, b, ros2, 0.0))
+        ("step control", (k, a, st, cw), (k, b, st, cw))
         for k in keys
         for i, a in enumerate(rtols)
         for b in rtols[i + 1 :]
+        for st in NAMES
+        for cw in widths
     ]
     pairs += [
-        ("stepper", (k, rt, ros2, 0.0), (k, rt, "ros34pw2", 0.0)) for k in keys for rt in rtols
+        ("stepper", (k, rt, ros2, cw), (k, rt, "ros34pw2", cw))
+        for k in keys
+        for rt in rtols
+        for cw in widths
     ]
     pairs += [
         ("penalty onset", (k, rt, st, 0.0), (k, rt, st, cw))
@@ -188,6 +198,7 @@ def main():
         for rt in rtols
         for st in NAMES
         for cw in widths
+        if cw > 0
     ]
     for fam, a, b in pairs:
         ra, rb = rows.get(a), rows.get(b)
@@ -199,9 +210,9 @@ def main():
         elif fam == "penalty onset":
             what = f"{a[0]}, {NAMES[a[2]]}, rtol {a[1]:g}: kinked -> rounded {b[3]:g} nm"
         elif a[0] != b[0]:
-            what = f"{a[0]} -> {b[0]} (rtol {a[1]:g})"
+            what = f"{a[0]} -> {b[0]} ({NAMES[a[2]]}, rtol {a[1]:g}, onset {a[3]:g} nm)"
         else:
-            what = f"{a[0]}: rtol {a[1]:g} -> {b[1]:g}"
+            what = f"{a[0]}: {NAMES[a[2]]}, rtol {a[1]:g} -> {b[1]:g} (onset {a[3]:g} nm)"
         lines.append(f"| {fam} | {what} | " + " | ".join(cells) + " |")
     (HERE / "results_flick_resolution.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -26,8 +26,8 @@ quick resolution by default:
 5. `--rejections`: what makes the steppers reject through contact (the window of 4.): the
    elementary step controller against the PI one, and the steric penalty's onset kinked
    (`contact_width` = 0) against rounded (the default `flick.CONTACT_WIDTH`), each
-   against a ROS34PW2 reference at rtol 1e-7 of its own penalty; the forward run's
-   rejections under either controller.
+   against a ROS34PW2 reference at rtol 1e-7 of its own penalty; the forward run's steps
+   under either controller (the defaults: PI for ROS34PW2, elementary for ROS2).
 
 Writes benchmarks/results_flick_steps.md (`--methods`, `--rejections`: their own sections).
 """
@@ -215,6 +215,7 @@ def main_rejections(args):
         ("ROS34PW2", "ros34pw2", "rounded", "i"),
         ("ROS34PW2", "ros34pw2", "rounded", "pi"),
         ("ROS2", "reuse", "kinked", "i"),
+        ("ROS2", "reuse", "rounded", "i"),
         ("ROS2", "reuse", "rounded", "pi"),
     ]
     lines = [
@@ -236,7 +237,7 @@ def main_rejections(args):
     for name, stepper, onset, ctrl in cases:
         r = one(flicker if onset == "rounded" else kinked, ts_c, stepper, 1e-3, ctrl, v_c)
         err = 1e9 * float(np.max(np.linalg.norm(r["x"] - refs[onset]["x"], axis=1)))
-        rows[name, onset, ctrl] = r
+        rows[name, onset, ctrl] = dict(r, err=err)
         lines.append(f"| {name} | {onset} | {ctrl.upper()} | {r['acc']} | {r['rej']} | "
                      f"{r['acc'] + r['rej']} | {r['wall']:.1f} | {err:.2f} |")  # fmt: skip
     old, new = rows["ROS34PW2", "kinked", "i"], rows["ROS34PW2", "rounded", "pi"]
@@ -246,8 +247,10 @@ def main_rejections(args):
         f"The two penalties' references differ by {model_change:.2f} nm at the end (the "
         "rounding's effect on the motion). Rounded onset and PI control together: "
         f"{old['acc'] + old['rej']} -> {new['acc'] + new['rej']} ROS34PW2 attempts, "
-        f"{old['wall'] / new['wall']:.1f}x less wall time; against ROS2 as it was (kinked, "
-        f"elementary controller) {o2['wall'] / new['wall']:.1f}x.",
+        f"{old['wall'] / new['wall']:.1f}x less wall time. ROS2 at the same rtol (kinked, "
+        f"elementary controller) takes {o2['wall'] / new['wall']:.1f}x that wall time, "
+        f"{o2['err'] / new['err']:.0f}x less accurate ({o2['err']:.1f} against "
+        f"{new['err']:.1f} nm).",
         "",
         f"**Forward run** (k_H = {K_H}, from a {np.degrees(TILT):.1f} deg tilt, first "
         f"{args.window * 1e3:g} ms; no contact)",

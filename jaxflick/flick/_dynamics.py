@@ -365,7 +365,7 @@ def _integrate(
     max_steps,
     stepper="reuse",
     jacobian="coloured",
-    controller="pi",
+    controller=None,
 ):
     if stepper == "baseline":  # matrices at every evaluation of f (two per accepted step)
         fun, derivs, aux = (
@@ -445,7 +445,7 @@ def simulate(
     progress: bool = False,
     stepper: str = "reuse",
     jacobian: str = "coloured",
-    controller: str = "pi",
+    controller: str | None = None,
     throw: bool = True,
 ) -> FlickSolution:
     """Integrate the swimmer over the save times `ts` (s, strictly increasing).
@@ -468,7 +468,8 @@ def simulate(
     ("coloured": the banded elastic part by 22 directional derivatives, `elastic_jacobian`,
     the contact part through the rod nodes' positions and only while in contact; "dense":
     jacfwd over the whole state; equal to round-off), `controller` (step-size control,
-    `jaxflick.rod.rosenbrock_solve`: "pi" or the elementary "i"), `throw` (raise on a
+    `jaxflick.rod.rosenbrock_solve`: "pi" or the elementary "i"; None: the stepper's default,
+    "pi" for "ros34pw2", "i" for ROS2), `throw` (raise on a
     failure; False: return the states of the chunks before it, with the failure's code in
     `result`).
     **Returns:** `FlickSolution` (`ts` and `ys` end at the stop or the failure).
@@ -486,7 +487,7 @@ def simulate(
         raise ValueError(f"stepper = {stepper!r} invalid; valid: {STEPPERS}")
     if jacobian not in ("coloured", "dense"):
         raise ValueError(f"jacobian = {jacobian!r} invalid; valid: 'coloured', 'dense'")
-    if controller not in CONTROLLERS:
+    if controller is not None and controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} invalid; valid: {CONTROLLERS}")
     if not isinstance(throw, bool):
         raise ValueError(f"throw = {throw!r} is invalid: it must be True or False")

@@ -14,7 +14,7 @@ vanish on very stiff components). ROS2 is L-stable and second order for any J (a
 so the step is limited by accuracy on the motion, not by the stiff modes.
 
 Step control: e scaled by atol + rtol |y| (RMS); a step with err > 1 is rejected. With k =
-(order of the estimate) + 1, the PI controller (`controller="pi"`, the default; Gustafsson,
+(order of the estimate) + 1, the PI controller (`controller="pi"`, ROS34PW2's default; Gustafsson,
 Lundh & Soderlind 1988, BIT 28, 270; Hairer, Norsett & Wanner I, §II.4) sets, after an
 accepted step, h_new = h min(2, max(0.2, (theta / err_n)^{0.7/k} (err_{n-1} / theta)^{0.4/k}))
 with theta = 0.9^k (the error the elementary controller settles at, so both take the same
@@ -23,8 +23,10 @@ steps where the error is smooth) and err_{n-1} the previous accepted step's (flo
 after a rejection; after a rejected one h_new = h max(0.2, 0.9 err^{-1/k}). The elementary
 controller (`"i"`): h_new = h min(2, max(0.2, 0.9 err^{-1/k})) after either; at the accuracy
 limit it alternates accepted and rejected attempts (each accepted step grows h until the
-next is rejected), which the PI term damps (benchmarks/results_flick_steps.md). After each
-accepted step `project` (e.g. quaternion renormalization) is applied.
+next is rejected), which the PI term damps; it is ROS2's default, since under the PI
+controller ROS2's forward swimmer runs take more accepted steps for the same rtol
+(benchmarks/results_flick_steps.md). After each accepted step `project` (e.g. quaternion
+renormalization) is applied.
 
 ROS34PW2 (`method="ros34pw2"`), s = 4 stages in the form of Hairer & Wanner (7.4), W = I -
 gamma h J:
@@ -87,7 +89,7 @@ def rosenbrock_solve(
     derivs=None,
     aux=None,
     method="ros2",
-    controller="pi",
+    controller=None,
 ):
     """Integrate y' = fun(t, y) (flat y) from t0 to ts[-1], saving at increasing `ts` (T,).
 
@@ -102,12 +104,15 @@ def rosenbrock_solve(
     next step. y_{n+1} - (y_n + k1) = O(h^2) on the non-stiff components, so the lag adds
     O(h^3) to the local error and the method stays second order; with "ros34pw2" it is
     evaluated at every stage point and at each accepted state), `method` ("ros2" or
-    "ros34pw2"), `controller` ("pi" or "i"; module doc).
+    "ros34pw2"), `controller` ("pi" or "i"; default None: "pi" for ROS34PW2, "i" for ROS2;
+    module doc).
     **Returns:** (ys (T, n), stats dict: accepted, rejected, dt_min, dt_max, hit_max_steps,
     h_next (the step the controller proposes next, to continue a run)).
     """
     if method not in METHODS:
         raise ValueError(f"method = {method!r} invalid; valid: {tuple(METHODS)}")
+    if controller is None:
+        controller = "pi" if method == "ros34pw2" else "i"
     if controller not in CONTROLLERS:
         raise ValueError(f"controller = {controller!r} invalid; valid: {CONTROLLERS}")
     ts = jnp.asarray(ts, dtype=jnp.float64)
