@@ -79,7 +79,7 @@ def one(res, rtol, save, stepper="reuse", width_nm=F.CONTACT_WIDTH * 1e9):
         tilt=TILT,
         rtol=rtol,
         stepper=stepper,
-        contact_width=width_nm * 1e-9,
+        contact_width=width_nm / 1e9,  # nm -> m (/ 1e9 keeps 0.2 nm == CONTACT_WIDTH)
         progress=True,
     )
     t_flick = crossing(r.ts, r.flagellum_angle, 60.0)
