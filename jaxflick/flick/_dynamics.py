@@ -461,10 +461,10 @@ def simulate(
     its stage point, and reused for f and J at the start of the next step
     (`rosenbrock_solve`'s `aux`; second order); "baseline": the matrices at every
     evaluation of f, two per accepted step; "ros34pw2": the third-order, 4-stage W-method
-    ROS34PW2, the matrices at each stage point and accepted state, fewer steps at tight
-    tolerances, each costing about three times a ROS2 step (at rtol >= 1e-3 many rejected
-    attempts in stiff transients; a flick's time converges at rtol 1e-3 with it, at 1e-4
-    with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md), `jacobian`
+    ROS34PW2, the matrices at each stage point and accepted state, fewer steps, each
+    costing about three times a ROS2 step (a flick's time converges at rtol 1e-3 with it,
+    at 1e-4 with ROS2; benchmarks/results_flick_steps.md, results_flick_resolution.md),
+    `jacobian`
     ("coloured": the banded elastic part by 22 directional derivatives, `elastic_jacobian`,
     the contact part through the rod nodes' positions and only while in contact; "dense":
     jacfwd over the whole state; equal to round-off), `controller` (step-size control,

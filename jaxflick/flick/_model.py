@@ -308,7 +308,7 @@ def contact_energy(model: FlickSwimmer, x):
     w. The rounded onset keeps the right-hand side's Jacobian continuous as a contact opens
     or closes: with the kink, the stiffness k (times the nodes' mobility, ~1e9 / s) appears
     within a step that the step's Jacobian did not see, and the linearly implicit stepper
-    must cut the step to tens of ns at every such event (benchmarks/results_flick_steps.md).
+    rejects and cuts its step at every such event (benchmarks/results_flick_steps.md).
     Central pair forces, so the contact loads are internal: the swimmer stays force- and
     torque-free. Exactly zero while every gap exceeds w.
     """

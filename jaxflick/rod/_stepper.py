@@ -14,9 +14,10 @@ vanish on very stiff components). ROS2 is L-stable and second order for any J (a
 so the step is limited by accuracy on the motion, not by the stiff modes.
 
 Step control: e scaled by atol + rtol |y| (RMS); a step with err > 1 is rejected. With k =
-(order of the estimate) + 1, the PI controller (`controller="pi"`, ROS34PW2's default; Gustafsson,
-Lundh & Soderlind 1988, BIT 28, 270; Hairer, Norsett & Wanner I, §II.4) sets, after an
-accepted step, h_new = h min(2, max(0.2, (theta / err_n)^{0.7/k} (err_{n-1} / theta)^{0.4/k}))
+(order of the estimate) + 1, the PI controller (`controller="pi"`, ROS34PW2's default;
+Gustafsson, Lundh & Soderlind 1988, BIT 28, 270; Hairer, Norsett & Wanner I, §II.4) sets,
+after an accepted step,
+    h_new = h min(2, max(0.2, (theta / err_n)^{0.7/k} (err_{n-1} / theta)^{0.4/k}))
 with theta = 0.9^k (the error the elementary controller settles at, so both take the same
 steps where the error is smooth) and err_{n-1} the previous accepted step's (floored at
 1e-4; theta if that step was cut short by dt_max or a save time), without growth on the step
