@@ -54,6 +54,7 @@ import jaxflick  # noqa: E402, F401
 from jaxflick import flick as F  # noqa: E402
 from jaxflick.flick import _dynamics as D  # noqa: E402
 from jaxflick.flick._model import contact_energy  # noqa: E402
+from jaxflick.flick._simulate import _atol  # noqa: E402
 from jaxflick.params import HOOK_LENGTH, Motor  # noqa: E402
 from jaxflick.rod._stepper import GAMMA  # noqa: E402
 
@@ -88,7 +89,7 @@ def error_shares(model, t, v, h, rtol):
     f1 = D._rhs(model, t + h, v + k1, D._mats_of(model, v + k1))
     k2 = jsl.lu_solve(lu, h * f1 - 2 * k1 - GAMMA * h**2 * ft)
     ynew = v + 1.5 * k1 + 0.5 * k2
-    scale = D._atol(model, rtol) + rtol * jnp.maximum(jnp.abs(v), jnp.abs(ynew))
+    scale = _atol(model, rtol) + rtol * jnp.maximum(jnp.abs(v), jnp.abs(ynew))
     r = np.asarray(jsl.lu_solve(lu, 0.5 * (k1 + k2)) / scale)
     n, nh = D._sizes(model), model.n_hook
     p0 = 8 + 3 * n
@@ -127,6 +128,18 @@ def run(model, ts, rtol, dt_max=1e-4, state0=None):
     )
 
 
+def compiled_run(model, ts, rtol, stepper, state0=None, tilt=TILT, controller=None):
+    """(solution, compile s, lab-frame rod nodes at the end) of `simulate` over `ts` at rtol
+    = atol, its program compiled first by the same call over a negligible window."""
+    kw = dict(state0=state0, tilt=tilt, rtol=rtol, atol=rtol, stepper=stepper,
+              controller=controller, chunk=ts.size - 1, max_steps=400_000)  # fmt: skip
+    t0 = time.perf_counter()
+    F.simulate(model, ts[0] + (ts - ts[0]) * 1e-6, **kw)
+    compile_s = time.perf_counter() - t0
+    sol = F.simulate(model, ts, **kw)
+    return sol, compile_s, np.asarray(F.lab_rod(model, jnp.asarray(sol.ys[-1]))[0])
+
+
 def method_rows(model, ts, state0=None, tilt=TILT):
     """(label, steps, rejected, wall s, compile s, end error nm) of ROS2 and ROS34PW2 runs
     over `ts` against a ROS34PW2 reference at rtol 1e-7."""
@@ -135,16 +148,9 @@ def method_rows(model, ts, state0=None, tilt=TILT):
         for rtol in (1e-3, 1e-4, 1e-5)
         for name, stepper in (("ROS2", "reuse"), ("ROS34PW2", "ros34pw2"))
     )
-    tiny = ts[0] + (ts - ts[0]) * 1e-6  # the same program over a negligible window
     rows, ref = [], None
     for name, stepper, rtol in runs:
-        kw = dict(state0=state0, tilt=tilt, rtol=rtol, atol=rtol, stepper=stepper,
-                  chunk=ts.size - 1, max_steps=400_000)  # fmt: skip
-        t0 = time.perf_counter()
-        F.simulate(model, tiny, **kw)
-        compile_s = time.perf_counter() - t0
-        sol = F.simulate(model, ts, **kw)
-        x = np.asarray(F.lab_rod(model, jnp.asarray(sol.ys[-1]))[0])
+        sol, compile_s, x = compiled_run(model, ts, rtol, stepper, state0, tilt)
         ref = x if ref is None else ref
         err = 1e9 * float(np.max(np.linalg.norm(x - ref, axis=1)))
         label = f"{name}, rtol {rtol:g}" + (" (reference)" if len(rows) == 0 else "")
@@ -192,16 +198,9 @@ def main_rejections(args):
     forward = swimmer(res)
 
     def one(model, ts, stepper, rtol, controller, state0=None):
-        kw = dict(state0=state0, tilt=TILT, rtol=rtol, atol=rtol, stepper=stepper,
-                  controller=controller, chunk=ts.size - 1, max_steps=400_000)  # fmt: skip
-        t0 = time.perf_counter()
-        F.simulate(model, ts[0] + (ts - ts[0]) * 1e-6, **kw)  # compiles
-        compile_s = time.perf_counter() - t0
-        sol = F.simulate(model, ts, **kw)
-        x = np.asarray(F.lab_rod(model, jnp.asarray(sol.ys[-1]))[0])
+        sol, _, x = compiled_run(model, ts, rtol, stepper, state0, controller=controller)
         print(stepper, rtol, controller, sol.num_steps, sol.num_rejected, flush=True)
-        return dict(acc=sol.num_steps, rej=sol.num_rejected, wall=sol.wall_time,
-                    compile=compile_s, x=x)  # fmt: skip
+        return dict(acc=sol.num_steps, rej=sol.num_rejected, wall=sol.wall_time, x=x)
 
     refs = {
         w: one(m, ts_c, "ros34pw2", 1e-7, "pi", v_c)

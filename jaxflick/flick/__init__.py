@@ -32,14 +32,11 @@ from ._analysis import reorientation as reorientation
 from ._analysis import run_multiplier as run_multiplier
 from ._analysis import section_hook_tangent as section_hook_tangent
 from ._analysis import trajectory as trajectory
-from ._dynamics import SIMULATE_RESULTS as SIMULATE_RESULTS
-from ._dynamics import FlickSolution as FlickSolution
 from ._dynamics import Instant as Instant
 from ._dynamics import body_forces as body_forces
 from ._dynamics import initial_state as initial_state
 from ._dynamics import instantaneous as instantaneous
 from ._dynamics import lab_rod as lab_rod
-from ._dynamics import simulate as simulate
 from ._dynamics import unpack as unpack
 from ._floquet import FloquetResult as FloquetResult
 from ._floquet import PeriodicOrbit as PeriodicOrbit
@@ -72,6 +69,9 @@ from ._run import RESOLUTIONS as RESOLUTIONS
 from ._run import RUN_STEPPERS as RUN_STEPPERS
 from ._run import FlickRun as FlickRun
 from ._run import run_flick as run_flick
+from ._simulate import SIMULATE_RESULTS as SIMULATE_RESULTS
+from ._simulate import FlickSolution as FlickSolution
+from ._simulate import simulate as simulate
 from ._stiffness import AbstractHookStiffness as AbstractHookStiffness
 from ._stiffness import ConstantStiffness as ConstantStiffness
 from ._stiffness import WindingStiffness as WindingStiffness

@@ -20,7 +20,6 @@ import numpy as np
 
 from ..geometry import qmat
 from ._dynamics import (
-    FlickSolution,
     body_forces,
     body_frame_rod,
     instantaneous,
@@ -28,6 +27,7 @@ from ._dynamics import (
     unpack,
 )
 from ._model import FlickSwimmer, body_level, contact_pairs
+from ._simulate import FlickSolution
 
 __all__ = [
     "deflection",

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from .._validate import check_range
-from ._dynamics import body_frame_rod, initial_state, simulate, unpack
+from ._dynamics import body_frame_rod, initial_state, unpack
 from ._krylov import arnoldi, gmres
 from ._model import FlickSwimmer
 from ._return_map import (
@@ -40,6 +40,7 @@ from ._return_map import (
     _map_jvp,
     shape_chart,
 )
+from ._simulate import simulate
 
 __all__ = ["PeriodicOrbit", "periodic_orbit", "FloquetResult", "floquet", "mode_shape"]
 

@@ -10,8 +10,8 @@ from .._cache import cached_arrays
 from .._validate import check_range
 from ..params import MOTOR_TORQUE_TYPICAL, CellBody, Flagellum, Fluid, Hook, Motor
 from . import _analysis as A
-from ._dynamics import FlickSolution, simulate
 from ._model import CONTACT_WIDTH, FlickSwimmer, flick_swimmer
+from ._simulate import FlickSolution, simulate
 from ._stiffness import ConstantStiffness, WindingStiffness
 
 __all__ = ["RESOLUTIONS", "RUN_MOTOR", "RUN_STEPPERS", "FlickRun", "run_flick"]

@@ -183,15 +183,12 @@ def rosenbrock_solve(
     def step_factor(err, ok, err_prev, after_reject):
         """h_new / h from this attempt's scaled error (module doc)."""
         err = jnp.maximum(err, 1e-10)
+        elementary = 0.9 * err ** (-1.0 / k_ctrl)
         if controller == "i":
-            return jnp.clip(0.9 * err ** (-1.0 / k_ctrl), 0.2, 2.0)
+            return jnp.clip(elementary, 0.2, 2.0)
         grow = jnp.where(after_reject, 1.0, 2.0)
         pi = (target / err) ** (0.7 / k_ctrl) * (err_prev / target) ** (0.4 / k_ctrl)
-        return jnp.where(
-            ok,
-            jnp.clip(pi, 0.2, grow),
-            jnp.clip(0.9 * err ** (-1.0 / k_ctrl), 0.2, 1.0),
-        )
+        return jnp.where(ok, jnp.clip(pi, 0.2, grow), jnp.clip(elementary, 0.2, 1.0))
 
     nsave = ts.shape[0]
     ys0 = jnp.zeros((nsave, n), y0.dtype)
