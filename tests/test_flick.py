@@ -404,6 +404,48 @@ def test_contact_ramp_rounds_only_the_onset(model):
         F.flick_swimmer(n_hook=4, n_flagellum=4, n_body=60, contact_width=-1e-10)
 
 
+def test_contact_jacobian_equals_the_differentiated_forces(model):
+    """`contact_jacobian` (closed-form 3 x 3 blocks) against jax.jacfwd of `contact_forces`
+    (forward over reverse differentiation of the energy) and against central differences of
+    the forces, at a shape with every kind of contact: the flagellum's tip 20 nm beside the
+    hook's middle (overlaps beyond the rounding), the node before it 0.1 nm into a hook
+    node's reach (inside the rounding, w = 0.2 nm) and a flagellum node 5 nm into the body's
+    side; with the default rounding and with the kinked onset (w = 0). Round-off tolerance
+    (1e-11 of the largest entry); zero at the contact-free reference shape."""
+    import jax
+
+    from jaxflick.flick._model import contact_forces, contact_jacobian
+
+    x0 = model.rod.x_ref
+    assert float(jnp.max(jnp.abs(contact_jacobian(model, x0)))) == 0.0
+    rsum = float(HOOK.radius) + float(FL.filament_radius)
+    hook_mid = np.asarray(x0[model.n_hook // 2])
+    body = CellBody()
+    x = (
+        x0.at[-1]
+        .set(jnp.asarray(hook_mid + [0.0, 20e-9, 0.0]))
+        .at[-2]
+        .set(jnp.asarray(hook_mid + [0.0, 0.0, rsum - 1e-10]))
+        .at[-6]
+        .set(jnp.array([-float(body.a), float(body.b) - 5e-9, 0.0]))
+    )
+    kinked = eqx.tree_at(lambda m: m.contact_width, model, jnp.asarray(0.0))
+    for m in (model, kinked):
+        ref = jax.jacfwd(lambda xx: contact_forces(m, xx).reshape(-1))(x).reshape(x.size, -1)
+        jac = np.asarray(contact_jacobian(m, x))
+        scale = float(jnp.max(jnp.abs(ref)))
+        assert scale > 0
+        np.testing.assert_allclose(jac, np.asarray(ref), rtol=0, atol=1e-11 * scale)
+    # central differences of the forces (rounded onset: smooth; step 1e-13 m, far below
+    # the rounding width)
+    h = 1e-13
+    for col in (3 * (x.shape[0] - 1) + 1, 3 * (x.shape[0] - 2) + 2, 3 * (x.shape[0] - 6) + 1):
+        e = jnp.zeros(x.size).at[col].set(h).reshape(x.shape)
+        fd = (contact_forces(model, x + e) - contact_forces(model, x - e)).reshape(-1) / (2 * h)
+        jc = np.asarray(contact_jacobian(model, x))[:, col]
+        np.testing.assert_allclose(jc, np.asarray(fd), rtol=0, atol=1e-6 * np.abs(jc).max())
+
+
 @pytest.mark.validation
 def test_contact_forces_are_internal_and_repel(model):
     """No contact in the reference; the flagellum's tip put 20 nm beside the hook's middle is

@@ -35,6 +35,7 @@ from ._model import (
     HydroMatrices,
     contact_energy,
     contact_forces,
+    contact_jacobian,
     hydro_matrices,
     rod_body_mobility,
 )
@@ -298,8 +299,8 @@ def _derivs(model, t, v, mats=None, jacobian="dense"):
     mats = _mats_of(model, v) if mats is None else mats
     if jacobian == "coloured":
         # J = d f / dv with the elastic and contact loads linearized around v: the elastic
-        # part by colouring, the contact part as (d contact / dx) (dx / dv), zero (and
-        # skipped) while nothing touches
+        # part by colouring, the contact part as (d contact / dx) (dx / dv) (closed-form
+        # blocks, `contact_jacobian`), zero (and skipped) while nothing touches
         el0 = _elastic_loads(model, t, v)
         jel = elastic_jacobian(model, t, v)
         x0 = _x_of(model, v)
@@ -307,9 +308,7 @@ def _derivs(model, t, v, mats=None, jacobian="dense"):
         jx = jax.jacfwd(lambda vv: _x_of(model, vv).reshape(-1))(v)
         hc = jax.lax.cond(
             contact_energy(model, x0) > 0,
-            lambda: jax.jacfwd(lambda xx: contact_forces(model, xx).reshape(-1))(x0).reshape(
-                x0.size, x0.size
-            ),
+            lambda: contact_jacobian(model, x0),
             lambda: jnp.zeros((x0.size, x0.size)),
         )
         jc = hc @ jx

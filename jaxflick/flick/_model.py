@@ -49,6 +49,7 @@ __all__ = [
     "contact_ramp",
     "contact_energy",
     "contact_forces",
+    "contact_jacobian",
 ]
 
 #: m, the default rounding of the contact penalty's onset (`contact_ramp`): 2% of the hook's
@@ -324,6 +325,45 @@ def contact_energy(model: FlickSwimmer, x):
 def contact_forces(model: FlickSwimmer, x):
     """Contact forces (N+1, 3) on the rod nodes, -grad `contact_energy` (N)."""
     return -jax.grad(lambda xx: contact_energy(model, xx))(x)
+
+
+def contact_jacobian(model: FlickSwimmer, x):
+    """d `contact_forces` / dx (3 (N+1), 3 (N+1)), minus the Hessian of `contact_energy`,
+    assembled from its 3 x 3 blocks instead of forward-over-reverse differentiation.
+
+    A pair term phi(u_ij), u_ij = x_i - x_j, gives +H_ij to the blocks (i, i) and (j, j) and
+    -H_ij to (i, j) and (j, i), H_ij = d^2 phi / du^2 (phi is even, H_ij = H_ji); a wall
+    term of node k gives its own 3 x 3 block to (k, k). Each block is the Hessian of a scalar
+    function of one 3-vector (jax.hessian, vmapped over the pairs and nodes), so the cost is
+    that of a few energy evaluations, not 3 (N+1) of them.
+    """
+    s, r, far = contact_pairs(model)
+    w = model.contact_width
+    k = model.contact_stiffness
+    n = x.shape[0]
+    u = x[:, None, :] - x[None, :, :]
+    # pairs that cannot touch (and i = j) are evaluated at a harmless offset and masked
+    u = jnp.where(far[..., None], u, jnp.array([1.0, 0.0, 0.0]))
+    rr = r[:, None] + r[None, :]
+
+    def pair(ui, ri):
+        d = jnp.sqrt(jnp.sum(ui**2) + 1e-30)
+        return 0.5 * k * contact_ramp(ri - d, w) ** 2
+
+    h = jax.vmap(jax.vmap(jax.hessian(pair)))(u, rr)  # (n, n, 3, 3)
+    h = jnp.where(far[..., None, None], h, 0.0)
+    centre = mesh.body_center(model.body, model.gap)
+
+    def wall(xk, rk, active):
+        semi = jnp.stack([model.body.a + rk, model.body.b + rk, model.body.b + rk])
+        rho = jnp.sqrt(jnp.sum(((xk - centre) / semi) ** 2))
+        z = jnp.where(active, (1.0 - rho) * (model.body.b + rk), -1.0)  # inactive: far out
+        return 0.5 * k * contact_ramp(z, w) ** 2
+
+    hw = jax.vmap(jax.hessian(wall))(x, r, s > 2 * r)  # (n, 3, 3)
+    eye = jnp.eye(n)
+    blocks = -h + eye[:, :, None, None] * (jnp.sum(h, 1) + hw)[:, None]  # Hessian blocks
+    return -blocks.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
 
 
 def rod_body_mobility(model: FlickSwimmer, x):
