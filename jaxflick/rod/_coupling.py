@@ -39,7 +39,7 @@ import numpy as np
 
 from .._validate import check_range
 from ..geometry import cross_matrix, qmat
-from ..stokes import dipole, pair_eps, rotlet, stokeslet
+from ..stokes import blob_coefficients, stokeslet
 
 
 class AbstractCoupling(eqx.Module):
@@ -119,15 +119,6 @@ def centreline_coupling(rod, viscosity, *, eps_factor=EPS_FACTOR, n_sub="per_nod
     return CentrelineCoupling(viscosity, jnp.asarray(node_eps), ds=rod.ds, n_sub=n_sub)
 
 
-def _rod_pair(xh, e):
-    r = rotlet(xh, e)
-    return jnp.block([[stokeslet(xh, e), r], [r, dipole(xh, e)]])  # (6, 6)
-
-
-def _point_pair(xh, e):
-    return jnp.concatenate([stokeslet(xh, e), rotlet(xh, e)], axis=0)  # (6, 3)
-
-
 class CentrelineCoupling(AbstractCoupling):
     """Coupling (b): centreline regularized Stokeslets + rotlets + dipoles (Olson et al. 2013).
 
@@ -183,43 +174,29 @@ class CentrelineCoupling(AbstractCoupling):
         counts = np.asarray(self.n_sub)
         return [(np.flatnonzero(counts == c), int(c)) for c in np.unique(counts)]
 
-    def quadrature(self, x):
-        """Quadrature points (P, 3), their owning node (P,) (static) and weight 1 / count
-        (P,) (static), grouped by count; one group: points (n, q, 3) and owner None."""
+    def _group_points(self, x):
+        """[(node indices (static), points (n_g, count, 3), eps (n_g,))] per quadrature count
+        (`_groups`): each node's `sub_points` (one point at the node without `ds`)."""
         n = x.shape[0]
-        groups = self._groups(n)
-        pts = []
-        for _, c in groups:
-            if self.ds is None:  # one point at each node
-                pts.append(x[:, None, :])
-            else:  # bin midpoints of the share (for one bin: the share's midpoint)
-                pts.append(sub_points(x, jnp.broadcast_to(self.ds, (n - 1,)), c))
-        if len(groups) == 1:
-            return pts[0], None, None
-        flat = jnp.concatenate([p[idx].reshape(-1, 3) for p, (idx, _) in zip(pts, groups)])
-        owner = np.concatenate([np.repeat(idx, c) for idx, c in groups])
-        return flat, owner, 1.0 / np.asarray(self.n_sub, dtype=float)[owner]
-
-    def _point_eps(self, owner):
-        return self.eps if self.eps.ndim == 0 else self.eps[owner]
+        eps = jnp.broadcast_to(self.eps, (n,))
+        out = []
+        for idx, c in self._groups(n):
+            if self.ds is None:
+                pts = x[:, None, :]
+            else:
+                pts = sub_points(x, jnp.broadcast_to(self.ds, (n - 1,)), c)
+            out.append((idx, pts[idx], eps[idx]))
+        return out
 
     def mobility(self, x, q):
         """Rod-rod mobility (6n, 6n) at nodes x (n, 3) (q unused: isotropic blobs)."""
         del q
         n = x.shape[0]
-        pts, owner, w = self.quadrature(x)
-        if owner is None:  # one count: mean over the (n, q) points of each node pair
-            e = self.eps if self.eps.ndim == 0 else jnp.repeat(self.eps, pts.shape[1])
-            b = _pair_blocks(_rod_pair, pts.reshape(-1, 3), e, pts.reshape(-1, 3), e)
-            nq = pts.shape[1]
-            if nq > 1:
-                b = b.reshape(n, nq, n, nq, 6, 6).mean(axis=(1, 3))
-        else:  # weighted sums over each node's points
-            e = self._point_eps(owner)
-            ww = jnp.asarray(w[:, None] * w[None, :])[..., None, None]
-            b = _pair_blocks(_rod_pair, pts, e, pts, e) * ww
-            b = jax.ops.segment_sum(b, owner, n)
-            b = jnp.swapaxes(jax.ops.segment_sum(jnp.swapaxes(b, 0, 1), owner, n), 0, 1)
+        groups = self._group_points(x)
+        b = jnp.zeros((n, n, 6, 6), dtype=x.dtype)
+        for ia, pa, ea in groups:
+            for ib, pb, eb in groups:
+                b = b.at[np.ix_(ia, ib)].set(_mean_rod_blocks(pa, ea, pb, eb))
         return _blocks_to_matrix(b) / self.viscosity
 
     def point_mobility(self, x, points, points_eps):
@@ -228,30 +205,76 @@ class CentrelineCoupling(AbstractCoupling):
         the velocity at the points from the node forces (the mobility is symmetric)."""
         n, n_p = x.shape[0], points.shape[0]
         pe = jnp.broadcast_to(jnp.asarray(points_eps), (n_p,))
-        pts, owner, w = self.quadrature(x)
-        if owner is None:
-            nq = pts.shape[1]
-            e = jnp.repeat(jnp.broadcast_to(self.eps, (n,)), nq)
-            b = _pair_blocks(_point_pair, pts.reshape(-1, 3), e, points, pe)
-            if nq > 1:
-                b = b.reshape(n, nq, n_p, 6, 3).mean(axis=1)
-        else:
-            e = jnp.broadcast_to(self._point_eps(owner), (owner.size,))
-            b = _pair_blocks(_point_pair, pts, e, points, pe) * jnp.asarray(w)[:, None, None, None]
-            b = jax.ops.segment_sum(b, owner, n)
+        b = jnp.zeros((n, n_p, 6, 3), dtype=x.dtype)
+        for ia, pa, ea in self._group_points(x):
+            b = b.at[ia].set(_mean_point_blocks(pa, ea, points, pe))
         return jnp.transpose(b, (0, 2, 1, 3)).reshape(6 * n, 3 * n_p) / self.viscosity
 
 
-def _pair_blocks(kernel, a, ea, b, eb):
-    """kernel(a_i - b_j, eps) for all pairs (na, nb, ...): eps the scalar ea when both are
-    scalars, else the pair eps of the per-point ea (na,), eb (nb,)."""
-    if jnp.ndim(ea) == 0 and jnp.ndim(eb) == 0:
-        return jax.vmap(jax.vmap(lambda u, v: kernel(u - v, ea), (None, 0)), (0, None))(a, b)
+def _coefficients(pa, ea, pb, eb):
+    """Displacements u (na, ka, nb, kb, 3) from the points pb (nb, kb, 3) to pa (na, ka, 3)
+    and the kernels' `blob_coefficients` there, the pair eps of node blob sizes ea (na,),
+    eb (nb,) (`jaxflick.stokes.pair_eps`)."""
+    u = pa[:, :, None, None, :] - pb[None, None, :, :, :]
+    r2 = jnp.sum(u * u, -1)
+    e2 = 0.5 * (ea[:, None, None, None] ** 2 + eb[None, None, :, None] ** 2)
+    return u, blob_coefficients(r2, e2)
 
-    def pair(u, e1, v, e2):
-        return kernel(u - v, pair_eps(e1, e2))
 
-    return jax.vmap(jax.vmap(pair, (None, None, 0, 0)), (0, 0, None, None))(a, ea, b, eb)
+def _symmetric(diag, comps):
+    """diag I + the symmetric matrix of comps (xx, yy, zz, xy, xz, yz), batched (..., 3, 3)."""
+    xx, yy, zz, xy, xz, yz = comps
+    return jnp.stack(
+        [
+            jnp.stack([diag + xx, xy, xz], -1),
+            jnp.stack([xy, diag + yy, yz], -1),
+            jnp.stack([xz, yz, diag + zz], -1),
+        ],
+        -2,
+    )
+
+
+_PAIRS = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))
+
+
+def _kernel_means(u, c, axes, torque_source):
+    """Means over `axes` of the Stokeslet (h1 I + h2 u u^T), the rotlet's vector (q u; R =
+    -[q u]_x / 2) and, with `torque_source`, the dipole (d1 I + d2 u u^T) / 4, from the
+    coefficients' scalars, without forming each pair's 3 x 3 blocks."""
+    comp = [u[..., k] for k in range(3)]
+    uu = [comp[i] * comp[j] for i, j in _PAIRS]
+    m = lambda a: jnp.mean(a, axis=axes)  # noqa: E731
+    s = _symmetric(m(c.h1), [m(c.h2 * p) for p in uu])
+    qu = jnp.stack([m(c.q * comp[k]) for k in range(3)], -1)
+    z = jnp.zeros_like(qu[..., 0])
+    r = -0.5 * jnp.stack(
+        [
+            jnp.stack([z, -qu[..., 2], qu[..., 1]], -1),
+            jnp.stack([qu[..., 2], z, -qu[..., 0]], -1),
+            jnp.stack([-qu[..., 1], qu[..., 0], z], -1),
+        ],
+        -2,
+    )  # -[q u]_x / 2
+    d = 0.25 * _symmetric(m(c.d1), [m(c.d2 * p) for p in uu]) if torque_source else None
+    return s, r, d
+
+
+def _mean_rod_blocks(pa, ea, pb, eb):
+    """(na, nb, 6, 6) blocks [[S, R], [R, D]] of node pairs, each the mean of the kernels
+    over the points of both nodes (pa (na, ka, 3), pb (nb, kb, 3); module doc (b))."""
+    u, c = _coefficients(pa, ea, pb, eb)
+    s, r, d = _kernel_means(u, c, (1, 3), True)
+    return jnp.concatenate([jnp.concatenate([s, r], -1), jnp.concatenate([r, d], -1)], -2)
+
+
+def _mean_point_blocks(pa, ea, points, pe):
+    """(na, n_p, 6, 3) blocks [S; R] from point forces (n_p, 3) (blob sizes pe) to the nodes,
+    each the mean over the node's points pa (na, ka, 3)."""
+    u = pa[:, :, None, :] - points[None, None, :, :]  # (na, ka, n_p, 3)
+    e2 = 0.5 * (ea[:, None, None] ** 2 + pe[None, None, :] ** 2)
+    c = blob_coefficients(jnp.sum(u * u, -1), e2)
+    s, r, _ = _kernel_means(u, c, 1, False)
+    return jnp.concatenate([s, r], -2)
 
 
 def centreline_zeta_perp(k, eps, viscosity):

@@ -13,6 +13,8 @@ from ._assembly import matvec as matvec
 from ._assembly import operator as operator
 from ._assembly import pair_eps as pair_eps
 from ._assembly import solve as solve
+from ._kernels import BlobCoefficients as BlobCoefficients
+from ._kernels import blob_coefficients as blob_coefficients
 from ._kernels import cross_matrix as cross_matrix
 from ._kernels import dipole as dipole
 from ._kernels import rotlet as rotlet
@@ -43,6 +45,8 @@ from ._swimmer import loads_at_speed as loads_at_speed
 from ._swimmer import rotate_x as rotate_x
 
 __all__ = [
+    "BlobCoefficients",
+    "blob_coefficients",
     "assemble",
     "matvec",
     "operator",
