@@ -16,10 +16,11 @@
    one right-hand side with the matrices given, its Jacobian (jacfwd, matrices frozen), the
    LU factorization and solves of the W-matrix; with the step and rejection counts and the
    revolutions of a short run, the run's wall time per step against the sum of its pieces
-   (the rest is loop and Python overhead between compiled chunks). `--contact FILE.npz`
-   (arrays `ts`, `ys` of a flick run at the quick resolution, k_H = 0.25, e.g. saved from
-   `flick.run_flick(0.25, duration=15e-3, n_save=151, resolution="quick", tilt=0.3)`)
-   adds the same profile from its first saved state with the steric contact active.
+   (the rest is loop and Python overhead between compiled chunks), at `--resolution`
+   (quick by default). `--contact FILE.npz` (arrays `ts`, `ys` of a k_H = 0.25 flick run at
+   that resolution, e.g. saved from `flick.run_flick(0.25, duration=15e-3, n_save=151,
+   resolution="quick", tilt=0.3)`) adds the same profile from its first saved state with
+   the steric contact active.
 4. Baseline against the fast configuration (`--compare`), in one process at the default
    resolution, k_H = 1 forward run from a 2.9 deg tilt: the baseline (today's stepper,
    `stepper="baseline"`, and the same quadrature on every node, `n_sub="uniform"`) and the
@@ -27,9 +28,19 @@
    time (first call over a tiny window) apart, wall per simulated ms, steps, the ratio, and
    the accuracy change (end state, speed and motor rate of one against the other). With it,
    the resistance of the rigid hook + flagellum with per-node against uniform quadrature.
-   With `--contact FILE.npz` instead: the three configurations through contact, at the
-   quick resolution from the flick run's first saved state in contact (as in 3.), over
-   `--window` (0.5 ms).
+   `--accuracy` adds the baseline at `--baseline-rtol` (default 1e-4), the fast
+   configuration with ROS34PW2 at rtol 1e-3 and a ROS34PW2 reference at rtol 1e-7: each
+   run's end-state error against the reference and the speed-up at equal accuracy.
+   With `--contact FILE.npz` instead: through contact, from the flick run's first saved state
+   in contact (as in 3.; `--resolution` that of FILE's run, quick by default), over
+   `--window` (0.5 ms): the baseline with the kinked penalty onset it was built with, the
+   fast ROS2 and the third-order ROS34PW2 with the rounded onset (`flick.contact_ramp`),
+   each with its error at the end against a ROS34PW2 run at rtol 1e-7.
+5. The flick (`--flick`): the flick stage's k_H = 0.25 flick (15 ms from a 17 deg tilt, at
+   its resolution, stepper and rtol) with its compilation apart, against the 3 min aim; with
+   `--baseline`, the baseline configuration of 4. over the same 15 ms first, in the same
+   process, at `--baseline-rtol` (default 1e-4, where the ROS2 flick time is converged;
+   benchmarks/results_flick_resolution.md).
 Writes benchmarks/results_flick.md. The Floquet analysis: benchmarks/flick_floquet.py.
 """
 
@@ -195,8 +206,9 @@ def quadrature_rows(res):
     return rows, pts
 
 
-def _run_config(model, ts, stepper, jacobian, label, state0=None):
-    kw = dict(chunk=ts.size - 1, stepper=stepper, jacobian=jacobian, state0=state0)
+def _run_config(model, ts, stepper, jacobian, label, state0=None, rtol=1e-3):
+    kw = dict(chunk=ts.size - 1, stepper=stepper, jacobian=jacobian, state0=state0, rtol=rtol,
+              atol=rtol, max_steps=400_000)  # fmt: skip
     t = time.perf_counter()
     tiny = np.array([ts[0], ts[0] + 1e-3 * (ts[1] - ts[0])])
     F.simulate(model, tiny, **kw)  # compile (same program, negligible window)
@@ -256,45 +268,138 @@ CONFIGS = (
      "coloured"),
 )  # fmt: skip
 CONTACT_HEADER = "## Through contact: the baseline against the fast configuration"
+#: (label, quadrature, stepper, Jacobian, penalty onset (m)) through contact: the baseline
+#: with the kinked penalty it was built with, the fast steppers with the rounded default
+CONTACT_CONFIGS = (
+    ("baseline: uniform quadrature, matrices twice per step, dense J, kinked onset",
+     "uniform", "baseline", "dense", 0.0),
+    ("fast ROS2 (`reuse`): per-node quadrature, matrices reused, coloured J", "per_node",
+     "reuse", "coloured", F.CONTACT_WIDTH),
+    ("fast ROS34PW2 (the flick stage's stepper), per-node quadrature, coloured J",
+     "per_node", "ros34pw2", "coloured", F.CONTACT_WIDTH),
+)  # fmt: skip
 
 
 def main_compare_contact(args):
-    """Baseline against the fast configuration through contact (module doc, 4)."""
-    res = F.RESOLUTIONS["quick"]
+    """Baseline against the fast configurations through contact (module doc, 4)."""
+    res = F.RESOLUTIONS[args.resolution]
     window = args.window or 5e-4
     torque = 2000e-21
     load = os.getloadavg()[0]
     t0, y0 = _first_contact(_swimmer(res, 0.25, torque, law=True), args.contact)
     ts = np.array([t0, t0 + window])
-    runs = [
-        _run_config(_swimmer(res, 0.25, torque, law=True, n_sub=q), ts, st, jac, lab, y0)
-        for lab, q, st, jac in CONFIGS
-    ]
+
+    def config(lab, q, st, jac, width, rtol=1e-3):
+        model = _swimmer(res, 0.25, torque, law=True, n_sub=q, contact_width=width)
+        return _run_config(model, ts, st, jac, lab, y0, rtol=rtol)
+
+    runs = [config(*c) for c in CONTACT_CONFIGS]
+    ref = config("reference: ROS34PW2 at rtol 1e-7", *CONTACT_CONFIGS[-1][1:], rtol=1e-7)
     base = runs[0]
     lines = [
-        CONTACT_HEADER + " (`python benchmarks/flick.py --compare --contact FILE`)",
+        CONTACT_HEADER
+        + " (`python benchmarks/flick.py --compare --contact FILE"
+        + (f" --resolution {args.resolution}`)" if args.resolution != "quick" else "`)"),
         "",
-        f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
-        f"the k_H = 0.25 flick (torque-speed law of `run_flick`) from its first saved state "
-        f"with the steric contact active (t = {1e3 * t0:.1f} ms) over {1e3 * window:.2f} ms, "
-        f"one compiled call each, rtol = atol = 1e-3; 2 shared CPU cores, load average "
-        f"{load:.1f} at the start, all configurations in one process.",
+        f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; the "
+        f"k_H = 0.25 flick (torque-speed law of `run_flick`) from its first saved state with "
+        f"the steric contact active (t = {1e3 * t0:.1f} ms) over {1e3 * window:.2f} ms, one "
+        f"compiled call each, rtol = atol = 1e-3; 2 shared CPU cores, load average "
+        f"{load:.1f} at the start, all configurations in one process. Error: the largest "
+        f"node distance at the end to a ROS34PW2 run at rtol 1e-7 (rounded onset; "
+        f"{ref['wall']:.0f} s).",
         "",
         "| configuration | compile (s) | wall (s) | steps (rejected) | speedup | hook angle at "
-        "the end (deg) | max node distance to the baseline's at the end (nm) |",
+        "the end (deg) | error at the end (nm) |",
         "|---|---|---|---|---|---|---|",
     ]
     for r in runs:
-        dx = _end_distance(r, base)
         lines.append(
             f"| {r['label']} | {r['compile']:.1f} | {r['wall']:.1f} | {r['steps']} "
             f"({r['rejected']}) | {base['wall'] / r['wall']:.2f}x | {r['hook']:.3f} | "
-            f"{dx:.2f} |"
+            f"{_end_distance(r, ref):.2f} |"
         )
     lines.append("")
     _replace_section(HERE / "results_flick.md", CONTACT_HEADER, lines)
     print("\n".join(lines))
     print(f"wrote the contact comparison section of {HERE / 'results_flick.md'}")
+
+
+FLICK_HEADER = "## The k_H = 0.25 flick at the flick stage's setting"
+
+
+def main_flick(args):
+    """The flick stage's k_H = 0.25 flick (`run_flick`, its resolution, stepper, rtol and
+    17 deg tilt, 15 ms, no cache) after a 0.2 ms call of the same program that compiles it
+    (module doc, 5); with `--baseline` the baseline configuration over the same 15 ms
+    first, in the same process."""
+    from jaxflick.reproduce import flick as stage
+
+    res = F.RESOLUTIONS[stage.FLICK_RESOLUTION]
+    load = os.getloadavg()[0]
+    kw = dict(resolution=stage.FLICK_RESOLUTION, tilt=stage.FLICK_TILT, rtol=stage.FLICK_RTOL,
+              stepper=stage.FLICK_STEPPER, cache=False)  # fmt: skip
+    rows = []
+    if args.baseline:
+        lab, q, st, jac, width = CONTACT_CONFIGS[0]
+        model = _swimmer(res, 0.25, 2000e-21, law=True, n_sub=q, contact_width=width)
+        ts = np.linspace(0.0, 15e-3, 151)
+
+        def invalid(t, v):
+            curvature, clearance, wall = F.hook_contact(model, v)
+            return curvature < 1.0 or clearance < 0.5 or wall < 0.9
+
+        tc = time.perf_counter()
+        bkw = dict(tilt=stage.FLICK_TILT, stepper=st, jacobian=jac, chunk=2,
+                   rtol=args.baseline_rtol, atol=args.baseline_rtol)  # fmt: skip
+        F.simulate(model, ts[:3] * 1e-2, **bkw)
+        compile_b = time.perf_counter() - tc
+        sol = F.simulate(model, ts, stop=invalid, max_steps=400_000, progress=True, **bkw)
+        hook, flag = F.deflection(model, sol)
+        t_f, reo = F.flick_event(sol.ts, flag, F.reorientation(model, sol))
+        lab = f"{lab}, rtol {args.baseline_rtol:g}"
+        rows.append((lab, compile_b, sol.wall_time, sol.num_steps, t_f, hook.max(), flag.max(),
+                     reo))  # fmt: skip
+        print(rows[-1], flush=True)
+    tc = time.perf_counter()
+    F.run_flick(0.25, duration=2e-4, n_save=3, **kw)
+    compile_f = time.perf_counter() - tc
+    r = F.run_flick(0.25, duration=15e-3, n_save=151, progress=True, **kw)
+    rows.append((f"default: {stage.FLICK_STEPPER.upper()}, rtol {stage.FLICK_RTOL:g}, rounded "
+                 "onset", compile_f, r.wall_time, r.num_steps, r.flick_time,
+                 np.nanmax(r.hook_angle), np.nanmax(r.flagellum_angle),
+                 r.flick_reorientation))  # fmt: skip
+    print(rows[-1], flush=True)
+    lines = [
+        FLICK_HEADER
+        + " (`python benchmarks/flick.py --flick"
+        + (" --baseline`)" if args.baseline else "`)"),
+        "",
+        f"`run_flick(0.25, duration=15e-3, n_save=151)` at the flick stage's setting "
+        f"(resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points, "
+        f"17 deg initial tilt), no cache; compile: a 0.2 ms call of the same program first; "
+        f"2 shared CPU cores, load average {load:.1f} at the start. Flick time: the saved "
+        "state (0.1 ms apart) at which the flagellum deflection first reaches 60 deg.",
+        "",
+        "| configuration | compile (s) | wall (s, compile apart) | steps | flick time (ms) | "
+        "largest hook / flagellum deflection (deg) | reorientation at the flick (deg) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for lab, comp, wall, steps, t_f, hk, fl, reo in rows:
+        lines.append(
+            f"| {lab} | {comp:.1f} | {wall:.0f} ({wall / 60:.2f} min) | {steps} | "
+            f"{1e3 * t_f:.1f} | {hk:.1f} / {fl:.1f} | {reo:.1f} |"
+        )
+    lines.append("")
+    if len(rows) == 2:
+        lines += [f"Speed-up over the baseline (wall, compile apart): "
+                  f"{rows[0][2] / rows[1][2]:.1f}x (aim: 8x). Aim for the flick: 3 min.",
+                  ""]  # fmt: skip
+    else:
+        lines += ["Aim: 3 min. The baseline over the whole flick is not in this run "
+                  "(`--baseline`).", ""]  # fmt: skip
+    _replace_section(HERE / "results_flick.md", FLICK_HEADER, lines)
+    print("\n".join(lines))
 
 
 def main_compare(args):
@@ -311,6 +416,22 @@ def main_compare(args):
         for lab, q, st, jac in CONFIGS
     ]
     base = runs[0]
+    if args.accuracy:  # the baseline at a tighter rtol, ROS34PW2 and a reference (module doc)
+        lab, q, st, jac = CONFIGS[0]
+        brtol = args.baseline_rtol
+        runs.append(
+            _run_config(
+                _swimmer(res, k_h, torque, n_sub=q),
+                ts,
+                st,
+                jac,
+                f"{lab}, rtol {brtol:g}",
+                rtol=brtol,
+            )  # fmt: skip
+        )
+        fast = _swimmer(res, k_h, torque)
+        runs.append(_run_config(fast, ts, "ros34pw2", "coloured", "fast, ROS34PW2"))
+        ref = _run_config(fast, ts, "ros34pw2", "coloured", "reference", rtol=1e-7)
     lines = [
         COMPARE_HEADER + " (`python benchmarks/flick.py --compare`)",
         "",
@@ -341,6 +462,31 @@ def main_compare(args):
         lines.append(
             f"| {r['label']} | {r['speed']:.3f} | {r['rate']:.2f} | {r['hook']:.3f} | {dx:.2f} |"
         )
+    if args.accuracy:
+        lines += [
+            "",
+            f"Accuracy: the largest node distance at the end to a ROS34PW2 run at rtol 1e-7 "
+            f"({ref['wall']:.0f} s, {ref['steps']} steps); rtol = atol = 1e-3 unless given.",
+            "",
+            "| configuration | wall (s) | error at the end (nm) | speedup over the baseline "
+            f"at rtol {brtol:g} |",
+            "|---|---|---|---|",
+        ]
+        tight = runs[-2]
+        for r in runs:
+            lines.append(
+                f"| {r['label']} | {r['wall']:.1f} | {_end_distance(r, ref):.2f} | "
+                f"{tight['wall'] / r['wall']:.2f}x |"
+            )
+        good = [r for r in runs if _end_distance(r, ref) <= _end_distance(tight, ref)]
+        best = min(good, key=lambda r: r["wall"])
+        lines += [
+            "",
+            f"At the accuracy of the baseline at rtol {brtol:g} "
+            f"({_end_distance(tight, ref):.2f} nm), the cheapest run at least as accurate "
+            f"({best['label']}: {_end_distance(best, ref):.2f} nm) takes "
+            f"{tight['wall'] / best['wall']:.1f}x less wall time.",
+        ]
     lines += [
         "",
         f"Resistance of the rigid hook + flagellum alone (about the hook base, SI units) and "
@@ -365,7 +511,19 @@ def main():
     ap.add_argument("--profile", action="store_true", help="only the profile of one step")
     ap.add_argument("--contact", default=None, help="flick run .npz for the contact profile")
     ap.add_argument("--compare", action="store_true", help="baseline against the fast setup")
+    ap.add_argument(
+        "--resolution",
+        default="quick",
+        choices=("quick", "default"),
+        help="resolution of --profile and --compare --contact (that of the FILE's run)",
+    )
+    ap.add_argument("--flick", action="store_true", help="the k_H = 0.25 flick (5.)")
+    ap.add_argument("--baseline", action="store_true", help="with --flick: the baseline too")
+    ap.add_argument("--accuracy", action="store_true", help="with --compare: at equal accuracy")
+    ap.add_argument("--baseline-rtol", type=float, default=1e-4, help="its rtol (= atol)")
     args = ap.parse_args()
+    if args.flick:
+        return main_flick(args)
     if args.compare:
         return main_compare_contact(args) if args.contact else main_compare(args)
     if args.profile:
@@ -418,10 +576,10 @@ def main():
 
 
 def main_profile(args):
-    """Profile at the quick resolution (hook 20, flagellum 12, body 100), k_H = 1 forward run
+    """Profile at `--resolution` (quick: hook 20, flagellum 12, body 100), k_H = 1 forward run
     from a 2.9 deg tilt after 0.3 ms; with `--contact`, k_H = 0.25 from the flick run's first
     saved state with contact (module doc, 3)."""
-    res = F.RESOLUTIONS["quick"]
+    res = F.RESOLUTIONS[args.resolution]
     torque = 2000e-21
     load = os.getloadavg()[0]
 
@@ -432,9 +590,11 @@ def main_profile(args):
     p_fwd = profile(fwd, v, 3e-4, window, 11)
     print("forward", p_fwd, flush=True)
     lines = [
-        PROFILE_HEADER + " (`python benchmarks/flick.py --profile`)",
+        PROFILE_HEADER
+        + " (`python benchmarks/flick.py --profile"
+        + (f" --resolution {args.resolution}`)" if args.resolution != "quick" else "`)"),
         "",
-        f"Quick resolution (hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points), "
+        f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points, "
         f"2 shared CPU cores, load average {load:.1f} at the start (other jobs running: "
         "absolute times are inflated, the shares are what matters). Pieces of the default stepper "
         "timed apart on the same state; a step = one trial step (the hydrodynamic matrices and the "
