@@ -433,7 +433,10 @@ def main_compare(args):
         runs.append(_run_config(fast, ts, "ros34pw2", "coloured", "fast, ROS34PW2"))
         ref = _run_config(fast, ts, "ros34pw2", "coloured", "reference", rtol=1e-7)
     lines = [
-        COMPARE_HEADER + " (`python benchmarks/flick.py --compare`)",
+        COMPARE_HEADER
+        + " (`python benchmarks/flick.py --compare"
+        + (" --accuracy" if args.accuracy else "")
+        + (f" --window {args.window:g}`)" if args.window else "`)"),
         "",
         f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points; k_H = "
         f"{k_h}, {torque * 1e21:.0f} pN nm, forward run from a 2.9 deg tilt over "

@@ -11,8 +11,9 @@ result codes `SIMULATE_RESULTS`), `instantaneous` (`Instant`), `rigid_swimmer`
 (`RigidSwimming`), `rigid_flagellum_swimmer` (the paper's Eq 7 swimmer at the same
 resolution), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`, `trajectory`,
 `reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`,
-`motor_rate`, `flick_event`, `section_hook_tangent`, `contact_ramp` (the steric penalty's
-rounded onset), `run_multiplier` (`RunMultiplier`: the
+`motor_rate`, `flick_event`, `section_hook_tangent`; the steric penalty `contact_energy`,
+`contact_forces`, `contact_jacobian` (their closed-form derivative), `contact_ramp` (its
+rounded onset); `run_multiplier` (`RunMultiplier`: the
 leading multiplier measured from a run); `run_flick` (one cached run end to end,
 `FlickRun`); Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
 `periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results. The motor is a
@@ -45,6 +46,9 @@ from ._floquet import mode_shape as mode_shape
 from ._floquet import periodic_orbit as periodic_orbit
 from ._model import CONTACT_WIDTH as CONTACT_WIDTH
 from ._model import FlickSwimmer as FlickSwimmer
+from ._model import contact_energy as contact_energy
+from ._model import contact_forces as contact_forces
+from ._model import contact_jacobian as contact_jacobian
 from ._model import contact_ramp as contact_ramp
 from ._model import flick_swimmer as flick_swimmer
 from ._model import full_mobility as full_mobility
@@ -77,6 +81,7 @@ from ._stiffness import ConstantStiffness as ConstantStiffness
 from ._stiffness import WindingStiffness as WindingStiffness
 
 __all__ = [
+    "CONTACT_WIDTH",
     "DEFAULT_PIECES",
     "DEFAULT_STEPS",
     "RESOLUTIONS",
@@ -92,6 +97,10 @@ __all__ = [
     "WindingStiffness",
     "balance_residual",
     "body_forces",
+    "contact_energy",
+    "contact_forces",
+    "contact_jacobian",
+    "contact_ramp",
     "deflection",
     "envelope",
     "flick_event",
