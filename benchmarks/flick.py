@@ -569,7 +569,7 @@ def main():
         f"| peak memory (ru_maxrss) | {rss_gb:.2f} GB (aim: 24 GB) |",
         "",
         "From a 2.9 deg hook tilt the run settles onto its orbit; a flick (large deflection, "
-        "contact) takes four times as many steps per motor turn (the profile below).",
+        "contact) takes about three times as many steps per motor turn (the profile below).",
     ]
     name = "results_flick_quick.md" if args.quick else "results_flick.md"
     old = (HERE / name).read_text() if (HERE / name).exists() else ""
@@ -598,8 +598,9 @@ def main_profile(args):
         + (f" --resolution {args.resolution}`)" if args.resolution != "quick" else "`)"),
         "",
         f"Resolution hook {res[0]}, flagellum {res[1]} segments, body {res[2]} points, "
-        f"2 shared CPU cores, load average {load:.1f} at the start (other jobs running: "
-        "absolute times are inflated, the shares are what matters). Pieces of the default stepper "
+        f"2 shared CPU cores, load average {load:.1f} at the start (absolute "
+        "times vary with the other jobs on the shared cores; the shares are what matters). "
+        "Pieces of the default stepper "
         "timed apart on the same state; a step = one trial step (the hydrodynamic matrices and the "
         "right-hand side at its stage point, LU of the W-matrix, 3 solves) + `_derivs` at "
         "the accepted state (f, df/dt by jvp and the coloured J, with the stage point's "
