@@ -344,17 +344,13 @@ def main_flick(args):
         lab, q, st, jac, width = CONTACT_CONFIGS[0]
         model = _swimmer(res, 0.25, 2000e-21, law=True, n_sub=q, contact_width=width)
         ts = np.linspace(0.0, 15e-3, 151)
-
-        def invalid(t, v):
-            curvature, clearance, wall = F.hook_contact(model, v)
-            return curvature < 1.0 or clearance < 0.5 or wall < 0.9
-
         tc = time.perf_counter()
         bkw = dict(tilt=stage.FLICK_TILT, stepper=st, jacobian=jac, chunk=2,
                    rtol=args.baseline_rtol, atol=args.baseline_rtol)  # fmt: skip
         F.simulate(model, ts[:3] * 1e-2, **bkw)
         compile_b = time.perf_counter() - tc
-        sol = F.simulate(model, ts, stop=invalid, max_steps=400_000, progress=True, **bkw)
+        stop = lambda t, v: F.outside_model(model, v)  # noqa: E731  (as run_flick's)
+        sol = F.simulate(model, ts, stop=stop, max_steps=400_000, progress=True, **bkw)
         hook, flag = F.deflection(model, sol)
         t_f, reo = F.flick_event(sol.ts, flag, F.reorientation(model, sol))
         lab = f"{lab}, rtol {args.baseline_rtol:g}"

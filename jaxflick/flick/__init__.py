@@ -10,10 +10,10 @@ Public API: `flick_swimmer` (build), `FlickSwimmer`, hook stiffness schedules
 result codes `SIMULATE_RESULTS`), `instantaneous` (`Instant`), `rigid_swimmer`
 (`RigidSwimming`), `rigid_flagellum_swimmer` (the paper's Eq 7 swimmer at the same
 resolution), `rigid_trajectory` (`RigidMotion`); diagnostics `deflection`, `trajectory`,
-`reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`,
-`motor_rate`, `flick_event`, `section_hook_tangent`; the steric penalty `contact_energy`,
-`contact_forces`, `contact_jacobian` (their closed-form derivative), `contact_ramp` (its
-rounded onset); `run_multiplier` (`RunMultiplier`: the
+`reorientation`, `balance_residual`, `envelope`, `growth_rate`, `onset`, `hook_contact`
+(`outside_model`: `run_flick`'s stop), `motor_rate`, `flick_event`, `section_hook_tangent`;
+the steric penalty `contact_energy`, `contact_forces`, `contact_jacobian` (their closed-form
+derivative), `contact_ramp` (its rounded onset); `run_multiplier` (`RunMultiplier`: the
 leading multiplier measured from a run); `run_flick` (one cached run end to end,
 `FlickRun`); Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
 `periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results. The motor is a
@@ -29,6 +29,7 @@ from ._analysis import growth_rate as growth_rate
 from ._analysis import hook_contact as hook_contact
 from ._analysis import motor_rate as motor_rate
 from ._analysis import onset as onset
+from ._analysis import outside_model as outside_model
 from ._analysis import reorientation as reorientation
 from ._analysis import run_multiplier as run_multiplier
 from ._analysis import section_hook_tangent as section_hook_tangent
@@ -105,6 +106,7 @@ __all__ = [
     "envelope",
     "flick_event",
     "hook_contact",
+    "outside_model",
     "motor_rate",
     "growth_rate",
     "onset",

@@ -35,6 +35,7 @@ __all__ = [
     "reorientation",
     "balance_residual",
     "hook_contact",
+    "outside_model",
     "flick_event",
     "motor_rate",
     "envelope",
@@ -103,6 +104,14 @@ def hook_contact(model: FlickSwimmer, v):
     """
     x, q = _body_rod(model, jnp.asarray(v))
     return rod_contact(model, x, q)
+
+
+def outside_model(model: FlickSwimmer, v) -> bool:
+    """Whether the flat state v has left the model (`hook_contact`): a hook kinked tighter
+    than its radius (curvature < 1) or contacts pressed in by more than half the radii
+    (clearance < 0.5, wall < 0.9), where the steric penalty no longer holds."""
+    curvature, clearance, wall = hook_contact(model, v)
+    return curvature < 1.0 or clearance < 0.5 or wall < 0.9
 
 
 def rod_contact(model: FlickSwimmer, x, q):

@@ -314,12 +314,24 @@ def contact_energy(model: FlickSwimmer, x):
     torque-free. Exactly zero while every gap exceeds w.
     """
     s, r, far = contact_pairs(model)
-    d = jnp.sqrt(jnp.sum((x[:, None, :] - x[None, :, :]) ** 2, -1) + 1e-30)
-    w = model.contact_width
-    pair = jnp.where(far, contact_ramp(r[:, None] + r[None, :] - d, w), 0.0)
-    rho = body_level(model, x, r)
-    wall = jnp.where(s > 2 * r, contact_ramp((1.0 - rho) * (model.body.b + r), w), 0.0)
-    return 0.5 * model.contact_stiffness * (0.5 * jnp.sum(pair**2) + jnp.sum(wall**2))
+    u = x[:, None, :] - x[None, :, :]
+    pair = jnp.where(far, _pair_penalty(model, u, r[:, None] + r[None, :]), 0.0)
+    wall = jnp.where(s > 2 * r, _wall_penalty(model, x, r), 0.0)
+    return 0.5 * jnp.sum(pair) + jnp.sum(wall)  # each pair twice in `pair`
+
+
+def _pair_penalty(model, u, rsum):
+    """k/2 r(rsum - |u|)^2: the term of `contact_energy` of node pairs u = x_i - x_j (..., 3)
+    with radii summing to rsum (...)."""
+    d = jnp.sqrt(jnp.sum(u**2, -1) + 1e-30)
+    return 0.5 * model.contact_stiffness * contact_ramp(rsum - d, model.contact_width) ** 2
+
+
+def _wall_penalty(model, x, r):
+    """k/2 r((1 - rho) (b + r))^2: the body term of `contact_energy` of nodes x (..., 3) with
+    radii r (...) (`body_level`)."""
+    z = (1.0 - body_level(model, x, r)) * (model.body.b + r)
+    return 0.5 * model.contact_stiffness * contact_ramp(z, model.contact_width) ** 2
 
 
 def contact_forces(model: FlickSwimmer, x):
@@ -338,29 +350,15 @@ def contact_jacobian(model: FlickSwimmer, x):
     that of a few energy evaluations, not 3 (N+1) of them.
     """
     s, r, far = contact_pairs(model)
-    w = model.contact_width
-    k = model.contact_stiffness
     n = x.shape[0]
     u = x[:, None, :] - x[None, :, :]
     # pairs that cannot touch (and i = j) are evaluated at a harmless offset and masked
     u = jnp.where(far[..., None], u, jnp.array([1.0, 0.0, 0.0]))
-    rr = r[:, None] + r[None, :]
-
-    def pair(ui, ri):
-        d = jnp.sqrt(jnp.sum(ui**2) + 1e-30)
-        return 0.5 * k * contact_ramp(ri - d, w) ** 2
-
-    h = jax.vmap(jax.vmap(jax.hessian(pair)))(u, rr)  # (n, n, 3, 3)
+    pair = jax.hessian(lambda ui, ri: _pair_penalty(model, ui, ri))
+    h = jax.vmap(jax.vmap(pair))(u, r[:, None] + r[None, :])  # (n, n, 3, 3)
     h = jnp.where(far[..., None, None], h, 0.0)
-    centre = mesh.body_center(model.body, model.gap)
-
-    def wall(xk, rk, active):
-        semi = jnp.stack([model.body.a + rk, model.body.b + rk, model.body.b + rk])
-        rho = jnp.sqrt(jnp.sum(((xk - centre) / semi) ** 2))
-        z = jnp.where(active, (1.0 - rho) * (model.body.b + rk), -1.0)  # inactive: far out
-        return 0.5 * k * contact_ramp(z, w) ** 2
-
-    hw = jax.vmap(jax.hessian(wall))(x, r, s > 2 * r)  # (n, 3, 3)
+    wall = jax.hessian(lambda xk, rk: _wall_penalty(model, xk, rk))
+    hw = jnp.where((s > 2 * r)[:, None, None], jax.vmap(wall)(x, r), 0.0)  # (n, 3, 3)
     eye = jnp.eye(n)
     blocks = -h + eye[:, :, None, None] * (jnp.sum(h, 1) + hw)[:, None]  # Hessian blocks
     return -blocks.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)

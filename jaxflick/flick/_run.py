@@ -174,10 +174,6 @@ def run_flick(
     )
     ts = np.linspace(0.0, float(duration), int(n_save))
 
-    def invalid(t, v):
-        curvature, clearance, wall = A.hook_contact(model, v)
-        return curvature < 1.0 or clearance < 0.5 or wall < 0.9
-
     def compute():
         sol = simulate(
             model,
@@ -187,7 +183,7 @@ def run_flick(
             atol=rtol,
             stepper=stepper,
             chunk=2,
-            stop=invalid if stop_when_invalid else None,
+            stop=(lambda t, v: A.outside_model(model, v)) if stop_when_invalid else None,
             progress=progress,
         )
         return dict(
