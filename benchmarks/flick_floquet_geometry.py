@@ -53,6 +53,7 @@ def point(body_length, twist_ratio, res, bracket, k_tol):
         body_length_um=1e6 * body_length,
         twist_ratio=twist_ratio,
         resolution=list(res),
+        k_range_rigid=list(bracket),
         rigid_k_h=k_rigid,
         rigid_angle=abs(np.angle(mu_r)),
         rigid_hz=abs(np.angle(mu_r)) / (2 * np.pi * period_r),
@@ -104,8 +105,9 @@ def main():
         "# The coupled onset k_H** against body length and the hook's GJ / EI",
         "",
         f"`python benchmarks/flick_floquet_geometry.py` (resolution "
-        f"{'/'.join(map(str, args.resolution))}, bracket {args.bracket[0]}-{args.bracket[1]} x "
-        f"rigid k_H*, k_tol {args.k_tol}), 2 shared CPU cores, load average {load:.1f} at the "
+        f"{'/'.join(map(str, args.resolution))}, k_tol {args.k_tol}; each point's search bracket "
+        "as multiples of its rigid k_H* in the bracket column, '-' where the row does not "
+        f"record it), 2 shared CPU cores, load average {load:.1f} at the "
         "start of the last invocation. Rigid: the paper's rigid-flagellum model of the same "
         "discretization (`flick.rigid_flagellum_swimmer`; its linear hook has GJ = EI); "
         "coupled: `flick.critical_kh` (192 map steps per revolution). Precession and onset "
@@ -113,12 +115,14 @@ def main():
         "orbit.",
         "",
         "| body length (um) | hook GJ / EI | rigid k_H* | rigid precession (rad/rev, Hz) | "
-        "k_H** | k_H** / rigid k_H* - 1 | onset turn (rad/rev, Hz) | revolution (ms) | "
-        "analyses | wall (min) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "bracket | k_H** | k_H** / rigid k_H* - 1 | onset turn (rad/rev, Hz) | "
+        "revolution (ms) | analyses | wall (min) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for (L, ratio), r in sorted(rows.items()):
         rigid = f"{r['rigid_k_h']:.4f} | {r['rigid_angle']:.3f}, {r['rigid_hz']:.1f}"
+        k_range = r.get("k_range_rigid")
+        rigid += f" | {k_range[0]:g}-{k_range[1]:g}" if k_range else " | -"
         if r.get("k_h") is None:
             lines.append(f"| {L:.2f} | {ratio:g} | {rigid} | not bracketed | | | | | |")
             continue
