@@ -337,7 +337,7 @@ def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, mon
     from jaxflick.reproduce import flick_floquet as stage
     from jaxflick.reproduce import stability as stability_stage
 
-    truth = {(20, 30, 200): 0.676, (40, 40, 400): 0.672, (6, 6, 60): 0.384}
+    truth = {(20, 30, 200): 0.676, (6, 30, 100): 0.684, (6, 6, 60): 0.384}
     searches = []
 
     def fake_critical(model, **kw):
@@ -375,14 +375,13 @@ def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, mon
     for d in ("full", "quick"):
         (tmp_path / d).mkdir()
     full = stage.run(tmp_path / "full", quick=False)
-    assert [m for m, _ in searches] == [(20, 30, 200), (40, 40, 400)]
+    assert [m for m, _ in searches] == [(20, 30, 200), (6, 30, 100)]
     assert searches[0][1]["probe"] == stage.PROBE and searches[1][1]["probe"] is None
     lo, hi = searches[1][1]["k_range"]
-    assert lo == pytest.approx(0.97 * 0.676) and hi == pytest.approx(1.03 * 0.676)
-    assert searches[1][1]["k_tol"] == stage.FINER_K_TOL
+    assert lo == pytest.approx(0.97 * 0.676) and hi == pytest.approx(1.06 * 0.676)
     change = full["coupled_kh_star_resolution_change"]
-    assert change["change"] == pytest.approx(0.672 / 0.676 - 1)
-    assert change["finer_resolution"] == dict(n_hook=40, n_flagellum=40, n_body=400)
+    assert change["change"] == pytest.approx(0.676 / 0.684 - 1)
+    assert change["coarser_resolution"] == dict(n_hook=6, n_flagellum=30, n_body=100)
     assert full["coupled_kh_star"]["ours"] == 0.676 and full["resolution"]["n_body"] == 200
     assert (tmp_path / "full" / "fig_flick_floquet.png").stat().st_size > 10_000
     json.dumps(full)  # serialisable

@@ -5,19 +5,20 @@ body + hook + flagellum model by Floquet analysis of the forward run.
 once-per-revolution return map), its leading Floquet multipliers (Arnoldi) and the k_H**
 where the leading pair leaves the unit circle (Illinois iteration on max|multiplier| - 1).
 Full mode: the coupled model's default resolution (hook 20, flagellum 30, body 200 points),
-192 map steps per revolution, and a second search at the next finer "fine" resolution
-(hook 40, flagellum 40, body 400; no side analyses, k_tol 1e-3) for the change of k_H**
-with resolution; quick mode: the small test resolution (flagellum 6 segments, not a helix)
-with 96 steps, one resolution (the change is not computed; coarser resolutions are compared
-by benchmarks/flick_floquet_resolution.py). Writes
+192 map steps per revolution, and a second search at the "helix" resolution (hook 6,
+flagellum 30, body 100: the smallest whose flagellum resolves the helix; no side analyses)
+for the change of k_H** with resolution; quick mode: the small test resolution (flagellum 6
+segments, not a helix) with 96 steps, one resolution (the change is not computed; the
+change to still finer resolutions is estimated apart by single analyses:
+benchmarks/flick_floquet_resolution.py). Writes
 fig_flick_floquet.png (multipliers on both sides of the onset, max|multiplier| against
 k_H, the critical mode) and compares k_H** with two rigid-flagellum k_H*: that of the
 paper's Eq 7 swimmer built from the coupled model's own discretization
 (`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
 flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
 one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
-opt-in stage in both modes (`--stages flick-floquet`): about 1.5 hours in full mode on 2
-cores (~7 analyses at the default resolution, ~4 at the fine one, each ~4x the cost).
+opt-in stage in both modes (`--stages flick-floquet`): about an hour in full mode on 2
+cores (8 analyses at the default resolution, ~5 at the helix one).
 """
 
 from __future__ import annotations
@@ -35,11 +36,9 @@ RESOLUTION = {False: "default", True: "small"}
 K_RANGE = {False: (0.64, 0.72), True: (0.35, 0.45)}
 K_TOL = {False: 2e-4, True: 1e-3}
 PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
-#: full mode's second, finer resolution, its bracket as multiples of the first's k_H**, its
-#: k_tol (the change of k_H** to this resolution is wanted to ~0.1%)
-FINER = "fine"
-FINER_RANGE = (0.97, 1.03)
-FINER_K_TOL = 1e-3
+#: full mode's second resolution and its bracket, as multiples of the first's k_H**
+COARSER = "helix"
+COARSER_RANGE = (0.97, 1.06)
 
 
 def run(out: Path, quick: bool) -> dict:
@@ -72,22 +71,21 @@ def run(out: Path, quick: bool) -> dict:
     )
     change = None
     if not quick:
-        nh_f, nf_f, nb_f = RESOLUTIONS[FINER]
-        fine = critical_kh(
-            flick_swimmer(n_hook=nh_f, n_flagellum=nf_f, n_body=nb_f),
-            k_range=tuple(f * float(crit.k_h) for f in FINER_RANGE),
+        nh_c, nf_c, nb_c = RESOLUTIONS[COARSER]
+        coarse = critical_kh(
+            flick_swimmer(n_hook=nh_c, n_flagellum=nf_c, n_body=nb_c),
+            k_range=tuple(f * float(crit.k_h) for f in COARSER_RANGE),
             probe=None,
             n_steps=n_steps,
             pieces=pieces,
-            k_tol=FINER_K_TOL,
+            k_tol=K_TOL[quick],
             progress=True,
         )
         change = {
-            "finer_resolution": dict(n_hook=nh_f, n_flagellum=nf_f, n_body=nb_f),
-            "finer_kh_star": float(fine.k_h),
-            "finer_k_tol": FINER_K_TOL,
-            "change": float(fine.k_h) / float(crit.k_h) - 1.0,
-            "note": f"k_H** at the {FINER!r} resolution over that at this stage's one, - 1",
+            "coarser_resolution": dict(n_hook=nh_c, n_flagellum=nf_c, n_body=nb_c),
+            "coarser_kh_star": float(coarse.k_h),
+            "change": float(crit.k_h) / float(coarse.k_h) - 1.0,
+            "note": f"k_H** at this stage's resolution over that at the {COARSER!r} one, - 1",
         }
     rigid, _ = build_swimmer(quick=False)  # the stability stage's full-mode model
     k_rigid = float(stability.critical_kh(rigid).k_h)
