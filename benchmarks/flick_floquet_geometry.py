@@ -122,12 +122,14 @@ def main():
     for (L, ratio), r in sorted(rows.items()):
         rigid = f"{r['rigid_k_h']:.4f} | {r['rigid_angle']:.3f}, {r['rigid_hz']:.1f}"
         k_range = r.get("k_range_rigid")
-        rigid += f" | {k_range[0]:g}-{k_range[1]:g}" if k_range else " | -"
+        bracket = f"{k_range[0]:g}-{k_range[1]:g}" if k_range else "-"
         if r.get("k_h") is None:
-            lines.append(f"| {L:.2f} | {ratio:g} | {rigid} | not bracketed | | | | | |")
+            lines.append(
+                f"| {L:.2f} | {ratio:g} | {rigid} | {bracket} | not bracketed | | | | | |"
+            )
             continue
         lines.append(
-            f"| {L:.2f} | {ratio:g} | {rigid} | {r['k_h']:.4f} | "
+            f"| {L:.2f} | {ratio:g} | {rigid} | {bracket} | {r['k_h']:.4f} | "
             f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['angle']:.3f}, "
             f"{r['frequency']:.1f} | "
             f"{1e3 * r['period']:.3f} | {r['analyses']} | {r['wall'] / 60:.0f} |"
