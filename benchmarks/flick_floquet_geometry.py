@@ -124,9 +124,7 @@ def main():
         k_range = r.get("k_range_rigid")
         bracket = f"{k_range[0]:g}-{k_range[1]:g}" if k_range else "-"
         if r.get("k_h") is None:
-            lines.append(
-                f"| {L:.2f} | {ratio:g} | {rigid} | {bracket} | not bracketed | | | | | |"
-            )
+            lines.append(f"| {L:.2f} | {ratio:g} | {rigid} | {bracket} | not bracketed | | | | | |")
             continue
         lines.append(
             f"| {L:.2f} | {ratio:g} | {rigid} | {bracket} | {r['k_h']:.4f} | "
