@@ -15,6 +15,15 @@ analyses on both sides of it). With the rigid-flagellum k_H* of each resolution
 With `--search LO HI`: the whole onset search (`flick.critical_kh` in (LO, HI), no side
 analyses) at each resolution instead, k_H** itself rather than a first-order estimate.
 Writes results_flick_floquet_onset[_TAG].md and .json (the .json after every resolution).
+
+With `--secant K0 --slope S`: k_H** by the secant iteration on max|mu| - 1 at each
+resolution, for resolutions where an analysis is too costly for a bracketed search: the
+first analysis at K0 (the onset at a coarser resolution), the second one Newton step on with
+the slope S, then secant steps on the last two analyses; it stops when the root predicted
+from the last two is within k_tol x k_H of the last analysed k_H (the slope measured at this
+resolution). Each orbit after the first starts from the previous k_H's orbit (a warm-up of
+`periodic_orbit`'s default length first); `--newton-tol` is the orbit's Newton tolerance.
+Writes results_flick_floquet_onset[_TAG].md and .json (the .json after every analysis).
 """
 
 from __future__ import annotations
@@ -40,12 +49,18 @@ def main():
     ap.add_argument("--k-h", type=float)
     ap.add_argument("--slope", type=float)
     ap.add_argument("--search", type=float, nargs=2, default=None, help="k_range of a search")
-    ap.add_argument("--k-tol", type=float, default=1e-3, help="with --search: relative k_tol")
+    ap.add_argument("--secant", type=float, default=None, help="first k_H of a secant search")
+    ap.add_argument("--k-tol", type=float, default=1e-3, help="relative k_tol of a search")
+    ap.add_argument("--newton-tol", type=float, default=1e-10, help="the orbits' Newton tol")
     ap.add_argument("--resolution", type=int, nargs=3, action="append", required=True)
     ap.add_argument("--tag", default="")
     args = ap.parse_args()
     if args.search is not None:
         return main_search(args)
+    if args.secant is not None:
+        if args.slope is None:
+            ap.error("--secant needs --slope")
+        return main_secant(args)
     if args.k_h is None or args.slope is None:
         ap.error("--k-h and --slope are needed without --search")
     load = os.getloadavg()[0]
@@ -164,6 +179,111 @@ def main_search(args):
             f"{r['angle']:.4f} | {r['frequency']:.1f} | {r['rigid_k_h']:.4f} | "
             f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['analyses']} ({r['jvps']}) | "
             f"{r['wall'] / 60:.0f} |"
+        )
+    (HERE / f"results_flick_floquet_onset{tag}.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def _analysis_row(k, fl, wall):
+    """The JSON-ready numbers of one Floquet analysis (`flick.FloquetResult`) at k_H = k."""
+    mu = np.asarray(fl.multipliers)
+    orb = fl.orbit
+    return dict(
+        k_h=k,
+        rho=float(fl.spectral_radius),
+        multiplier=[float(mu[0].real), float(mu[0].imag)],
+        ritz_residual=float(np.asarray(fl.ritz_residuals)[0]),
+        angle=float(fl.angle),
+        period=float(orb.period),
+        newton_steps=int(orb.newton_steps),
+        orbit_residual=float(orb.residual),
+        newton_jvps=int(orb.jvps),
+        arnoldi_jvps=int(fl.krylov_steps),
+        wall=wall,
+    )
+
+
+def main_secant(args):
+    load = os.getloadavg()[0]
+    tag = f"_{args.tag}" if args.tag else ""
+    k_tol = args.k_tol
+    out = dict(secant=args.secant, slope=args.slope, k_tol=k_tol, newton_tol=args.newton_tol)
+    out["rows"] = rows = []
+    for nh, nf, nb in args.resolution:
+        m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
+        k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+        row = dict(resolution=[nh, nf, nb], rigid_k_h=k_rigid, analyses=[])
+        rows.append(row)
+        t_start = time.perf_counter()
+        k, guess = args.secant, None
+        while True:
+            t0 = time.perf_counter()
+            mk = F.with_k_h(m, k)
+            orbit = F.periodic_orbit(mk, guess=guess, tol=args.newton_tol)
+            fl = F.floquet(mk, orbit=orbit)
+            row["analyses"].append(_analysis_row(k, fl, time.perf_counter() - t0))
+            print(json.dumps(row["analyses"][-1]), flush=True)
+            (HERE / f"results_flick_floquet_onset{tag}.json").write_text(json.dumps(out, indent=1))
+            an = row["analyses"]
+            g = an[-1]["rho"] - 1.0
+            if len(an) == 1:
+                k_next = k + g / args.slope  # S = -d max|mu| / d k_H
+            else:
+                slope = (an[-1]["rho"] - an[-2]["rho"]) / (an[-1]["k_h"] - an[-2]["k_h"])
+                k_next = k - g / slope
+                if abs(k_next - k) <= k_tol * k:
+                    break
+            if len(an) >= 8:
+                raise RuntimeError(f"secant search: no convergence in 8 analyses ({an})")
+            k, guess = k_next, orbit.state
+        rhos = [a["rho"] for a in row["analyses"]]
+        row.update(
+            k_h=k,
+            residual=g,
+            root_of_last_two=k_next,
+            bracketed=min(rhos) < 1.0 < max(rhos),
+            slope=-slope,
+            wall=time.perf_counter() - t_start,
+        )
+        (HERE / f"results_flick_floquet_onset{tag}.json").write_text(json.dumps(out, indent=1))
+    res_args = " ".join(f"--resolution {a} {b} {c}" for a, b, c in args.resolution)
+    lines = [
+        "# The coupled onset k_H** by secant searches at finer resolutions",
+        "",
+        f"`python benchmarks/flick_floquet_resolution.py --secant {args.secant} --slope "
+        f"{args.slope} --k-tol {k_tol} --newton-tol {args.newton_tol} {res_args}`, 2 shared "
+        f"CPU cores, load average {load:.1f} at the start. Secant iteration on max|mu| - 1 of "
+        "`flick.floquet` (default map, 192 steps per revolution), from k_H = "
+        f"{args.secant} and one Newton step with the slope {args.slope}; stopped when the "
+        f"root of the last two analyses is within {k_tol} k_H of the last one. Rigid k_H*: "
+        "`flick.rigid_flagellum_swimmer` of the same resolution.",
+        "",
+        "| resolution (hook/flagellum/body) | analysis | k_H | max\\|mu\\| - 1 | leading "
+        "multiplier (Ritz residual) | Newton steps (JVPs), orbit residual | Arnoldi JVPs | "
+        "wall (min) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        for i, a in enumerate(r["analyses"]):
+            mu = complex(*a["multiplier"])
+            lines.append(
+                f"| {'/'.join(map(str, r['resolution']))} | {i + 1} | {a['k_h']:.5f} | "
+                f"{a['rho'] - 1:+.2e} | {mu.real:.5f} {mu.imag:+.5f}i ({a['ritz_residual']:.0e}) "
+                f"| {a['newton_steps']} ({a['newton_jvps']}), {a['orbit_residual']:.0e} | "
+                f"{a['arnoldi_jvps']} | {a['wall'] / 60:.0f} |"
+            )
+    lines += [
+        "",
+        "| resolution (hook/flagellum/body) | k_H** | root of the last two | bracketed | "
+        "slope -d max\\|mu\\|/dk_H | rigid k_H* | k_H** / rigid k_H* - 1 | wall (min) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {'/'.join(map(str, r['resolution']))} | {r['k_h']:.4f} | "
+            f"{r['root_of_last_two']:.5f} | {'yes' if r['bracketed'] else 'no'} | "
+            f"{r['slope']:.4f} | {r['rigid_k_h']:.4f} | "
+            f"{100 * (r['k_h'] / r['rigid_k_h'] - 1):+.1f}% | {r['wall'] / 60:.0f} |"
         )
     (HERE / f"results_flick_floquet_onset{tag}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
