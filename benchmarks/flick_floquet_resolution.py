@@ -16,14 +16,13 @@ With `--search LO HI`: the whole onset search (`flick.critical_kh` in (LO, HI), 
 analyses) at each resolution instead, k_H** itself rather than a first-order estimate.
 Writes results_flick_floquet_onset[_TAG].md and .json (the .json after every resolution).
 
-With `--secant K0 --slope S`: k_H** by the secant iteration on max|mu| - 1 at each
-resolution, for resolutions where an analysis is too costly for a bracketed search: the
-first analysis at K0 (the onset at a coarser resolution), the second one Newton step on with
-the slope S, then secant steps on the last two analyses; it stops when the root predicted
-from the last two is within k_tol x k_H of the last analysed k_H (the slope measured at this
-resolution). Each orbit after the first starts from the previous k_H's orbit (a warm-up of
-`periodic_orbit`'s default length first); `--newton-tol` is the orbit's Newton tolerance.
-Writes results_flick_floquet_onset[_TAG].md and .json (the .json after every analysis).
+With `--secant K0 --slope S`: k_H** by `flick.critical_kh_secant` at each resolution, for
+resolutions where an analysis is too costly for a bracketed search: the first analysis at K0
+(the onset at a coarser resolution), the second one Newton step on with the slope S, then
+secant steps on the last two analyses, until the root predicted from the last two is within
+k_tol x k_H of the last analysed k_H. `--newton-tol` is the orbits' Newton tolerance. Writes
+results_flick_floquet_onset[_TAG].md and .json (the .json after every resolution);
+`--report` rewrites the .md from the .json.
 """
 
 from __future__ import annotations
@@ -54,6 +53,7 @@ def main():
     ap.add_argument("--newton-tol", type=float, default=1e-10, help="the orbits' Newton tol")
     ap.add_argument("--resolution", type=int, nargs=3, action="append", required=True)
     ap.add_argument("--tag", default="")
+    ap.add_argument("--report", action="store_true", help="with --secant: the .md from the .json")
     args = ap.parse_args()
     if args.search is not None:
         return main_search(args)
@@ -184,12 +184,12 @@ def main_search(args):
     print("\n".join(lines))
 
 
-def _analysis_row(k, fl, wall):
-    """The JSON-ready numbers of one Floquet analysis (`flick.FloquetResult`) at k_H = k."""
+def _analysis_row(fl):
+    """The JSON-ready numbers of one Floquet analysis (`flick.FloquetResult`)."""
     mu = np.asarray(fl.multipliers)
     orb = fl.orbit
     return dict(
-        k_h=k,
+        k_h=float(fl.k_h),
         rho=float(fl.spectral_radius),
         multiplier=[float(mu[0].real), float(mu[0].imag)],
         ritz_residual=float(np.asarray(fl.ritz_residuals)[0]),
@@ -199,69 +199,70 @@ def _analysis_row(k, fl, wall):
         orbit_residual=float(orb.residual),
         newton_jvps=int(orb.jvps),
         arnoldi_jvps=int(fl.krylov_steps),
-        wall=wall,
     )
 
 
 def main_secant(args):
-    load = os.getloadavg()[0]
     tag = f"_{args.tag}" if args.tag else ""
-    k_tol = args.k_tol
-    out = dict(secant=args.secant, slope=args.slope, k_tol=k_tol, newton_tol=args.newton_tol)
-    out["rows"] = rows = []
+    path = HERE / f"results_flick_floquet_onset{tag}.json"
+    if args.report:
+        return write_secant_report(args, json.loads(path.read_text()))
+    out = dict(
+        secant=args.secant,
+        slope=args.slope,
+        k_tol=args.k_tol,
+        newton_tol=args.newton_tol,
+        load=os.getloadavg()[0],
+        rows=[],
+    )
     for nh, nf, nb in args.resolution:
         m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
         k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
-        row = dict(resolution=[nh, nf, nb], rigid_k_h=k_rigid, analyses=[])
-        rows.append(row)
-        t_start = time.perf_counter()
-        k, guess = args.secant, None
-        while True:
-            t0 = time.perf_counter()
-            mk = F.with_k_h(m, k)
-            orbit = F.periodic_orbit(mk, guess=guess, tol=args.newton_tol)
-            fl = F.floquet(mk, orbit=orbit)
-            row["analyses"].append(_analysis_row(k, fl, time.perf_counter() - t0))
-            print(json.dumps(row["analyses"][-1]), flush=True)
-            (HERE / f"results_flick_floquet_onset{tag}.json").write_text(json.dumps(out, indent=1))
-            an = row["analyses"]
-            g = an[-1]["rho"] - 1.0
-            if len(an) == 1:
-                k_next = k + g / args.slope  # S = -d max|mu| / d k_H
-            else:
-                slope = (an[-1]["rho"] - an[-2]["rho"]) / (an[-1]["k_h"] - an[-2]["k_h"])
-                k_next = k - g / slope
-                if abs(k_next - k) <= k_tol * k:
-                    break
-            if len(an) >= 8:
-                raise RuntimeError(f"secant search: no convergence in 8 analyses ({an})")
-            k, guess = k_next, orbit.state
-        rhos = [a["rho"] for a in row["analyses"]]
-        row.update(
-            k_h=k,
-            residual=g,
-            root_of_last_two=k_next,
-            bracketed=min(rhos) < 1.0 < max(rhos),
-            slope=-slope,
-            wall=time.perf_counter() - t_start,
+        t0 = time.perf_counter()
+        r = F.critical_kh_secant(
+            m, args.secant, args.slope, k_tol=args.k_tol, progress=True, tol=args.newton_tol
         )
-        (HERE / f"results_flick_floquet_onset{tag}.json").write_text(json.dumps(out, indent=1))
+        an = [_analysis_row(fl) for fl in r.history]
+        (k1, g1), (k2, g2) = ((a["k_h"], a["rho"] - 1.0) for a in an[-2:])
+        out["rows"].append(
+            dict(
+                resolution=[nh, nf, nb],
+                rigid_k_h=k_rigid,
+                analyses=an,
+                k_h=float(r.k_h),
+                residual=float(r.residual),
+                root_of_last_two=k2 - g2 * (k2 - k1) / (g2 - g1),
+                bracketed=bool(np.all(np.isfinite(np.asarray(r.bracket)))),
+                slope=-(g2 - g1) / (k2 - k1),
+                wall=time.perf_counter() - t0,
+            )
+        )
+        print(json.dumps(out["rows"][-1]), flush=True)
+        path.write_text(json.dumps(out, indent=1))
+    write_secant_report(args, out)
+
+
+def write_secant_report(args, out):
+    """results_flick_floquet_onset[_TAG].md from the secant searches' JSON."""
+    tag = f"_{args.tag}" if args.tag else ""
+    rows, k_tol = out["rows"], out["k_tol"]
     res_args = " ".join(f"--resolution {a} {b} {c}" for a, b, c in args.resolution)
     lines = [
         "# The coupled onset k_H** by secant searches at finer resolutions",
         "",
-        f"`python benchmarks/flick_floquet_resolution.py --secant {args.secant} --slope "
-        f"{args.slope} --k-tol {k_tol} --newton-tol {args.newton_tol} {res_args}`, 2 shared "
-        f"CPU cores, load average {load:.1f} at the start. Secant iteration on max|mu| - 1 of "
-        "`flick.floquet` (default map, 192 steps per revolution), from k_H = "
-        f"{args.secant} and one Newton step with the slope {args.slope}; stopped when the "
-        f"root of the last two analyses is within {k_tol} k_H of the last one. Rigid k_H*: "
-        "`flick.rigid_flagellum_swimmer` of the same resolution.",
+        f"`python benchmarks/flick_floquet_resolution.py --secant {out['secant']} --slope "
+        f"{out['slope']} --k-tol {k_tol} --newton-tol {out['newton_tol']} {res_args}`, 2 "
+        "shared CPU cores"
+        + (f", load average {out['load']:.1f} at the start. " if "load" in out else ". ")
+        + "`flick.critical_kh_secant`: the secant iteration on max|mu| - 1 of `flick.floquet` "
+        f"(default map, 192 steps per revolution), from k_H = {out['secant']} and one Newton "
+        f"step with the slope {out['slope']}, each orbit after the first from the previous "
+        f"one; stopped when the root of the last two analyses is within {k_tol} k_H of the "
+        "last one. Rigid k_H*: `flick.rigid_flagellum_swimmer` of the same resolution.",
         "",
         "| resolution (hook/flagellum/body) | analysis | k_H | max\\|mu\\| - 1 | leading "
-        "multiplier (Ritz residual) | Newton steps (JVPs), orbit residual | Arnoldi JVPs | "
-        "wall (min) |",
-        "|---|---|---|---|---|---|---|---|",
+        "multiplier (Ritz residual) | Newton steps (JVPs), orbit residual | Arnoldi JVPs |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         for i, a in enumerate(r["analyses"]):
@@ -270,7 +271,7 @@ def main_secant(args):
                 f"| {'/'.join(map(str, r['resolution']))} | {i + 1} | {a['k_h']:.5f} | "
                 f"{a['rho'] - 1:+.2e} | {mu.real:.5f} {mu.imag:+.5f}i ({a['ritz_residual']:.0e}) "
                 f"| {a['newton_steps']} ({a['newton_jvps']}), {a['orbit_residual']:.0e} | "
-                f"{a['arnoldi_jvps']} | {a['wall'] / 60:.0f} |"
+                f"{a['arnoldi_jvps']} |"
             )
     lines += [
         "",

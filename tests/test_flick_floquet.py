@@ -232,6 +232,7 @@ class _FakeOrbit:
     def __init__(self, k):
         self.period = jnp.asarray(1e-3 * (1 + k))  # s, any smooth function of k
         self.jvps = jnp.asarray(3)
+        self.state = jnp.asarray([k])  # stands for the orbit's flat state
 
 
 class _FakeFloquet:
@@ -286,6 +287,64 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
     assert np.all(np.isnan(np.asarray(bare.multipliers_above)))
     with pytest.raises(ValueError, match="does not bracket"):
         F.critical_kh(model, k_range=(0.40, 0.45))
+
+
+def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
+    """The secant search on the stand-in analysis of the test above (root k0 = 0.39,
+    -d rho / dk = 2 there): from 0.37 with a wrong slope (1, half the true one) it finds k0
+    to k_tol, every orbit after the first started from the previous one's state, the stop
+    decided by the measured slope; the bracket is the closest pair on both sides; with a
+    start that never changes sign the bracket is nan."""
+    from jaxflick.flick import _onset
+
+    k0 = 0.39
+
+    def rho(k):
+        return float(np.exp(2.0 * (k0 - k)))
+
+    def per_k(m):
+        return float(m.k_h(0.0))
+
+    guesses = []
+
+    def fake_orbit(m, guess=None, **kw):
+        guesses.append(None if guess is None else float(np.asarray(guess)[0]))
+        return _FakeOrbit(per_k(m))
+
+    monkeypatch.setattr(_onset, "periodic_orbit", fake_orbit)
+    monkeypatch.setattr(
+        _onset,
+        "floquet",
+        lambda m, orbit, **kw: _FakeFloquet(m, orbit, per_k(m), rho),
+    )
+    r = F.critical_kh_secant(model, 0.37, 1.0, k_tol=1e-7)
+    k = float(r.k_h)
+    assert k == pytest.approx(k0, rel=1e-6)
+    assert abs(float(r.residual)) < 1e-5
+    ks = np.asarray(r.k_values)
+    assert ks.size == int(r.analyses) == int(r.iterations) + 1 <= 8
+    # the first step (slope 1, half the true 2 x rho) overshoots past the root: bracketed
+    lo, hi = np.asarray(r.bracket)
+    assert lo < k0 < hi and hi - lo < 0.02
+    assert guesses[0] is None
+    assert all(g is not None for g in guesses[1:])
+    order = [float(h.k_h) for h in r.history]  # in the order run
+    assert order[0] == 0.37 and order[-1] == k and sorted(order) == list(ks)
+    np.testing.assert_allclose(np.asarray(r.spectral_radii), [rho(x) for x in ks], rtol=1e-9)
+    assert np.all(np.isnan(np.asarray(r.multipliers_below)))
+    probed = F.critical_kh_secant(model, 0.37, 1.0, k_tol=1e-7, probe=0.05)
+    below, above = probed.multipliers_below[0], probed.multipliers_above[0]
+    assert abs(complex(below)) > 1 > abs(complex(above))
+    # the true slope from below: every analysis stays on the soft side, no bracket
+    one_sided = F.critical_kh_secant(model, 0.30, 2.0 * rho(0.30), k_tol=1e-3)
+    assert float(one_sided.k_h) == pytest.approx(k0, rel=1e-3)
+    assert np.all(np.isnan(np.asarray(one_sided.bracket)))
+    with pytest.raises(ValueError, match="slope"):
+        F.critical_kh_secant(model, 0.37, -1.0)
+    with pytest.raises(ValueError, match="max_analyses"):
+        F.critical_kh_secant(model, 0.37, 1.0, max_analyses=1)
+    with pytest.raises(RuntimeError, match="no convergence"):
+        F.critical_kh_secant(model, 0.37, 1.0, k_tol=1e-7, max_analyses=2)
 
 
 @pytest.mark.slow

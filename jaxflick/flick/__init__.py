@@ -16,8 +16,8 @@ the steric penalty `contact_energy`, `contact_forces`, `contact_jacobian` (their
 derivative), `contact_ramp` (its rounded onset); `run_multiplier` (`RunMultiplier`: the
 leading multiplier measured from a run); `run_flick` (one cached run end to end,
 `FlickRun`); Floquet analysis of the forward run: `return_map`, `ShapeChart`, `shape_chart`,
-`periodic_orbit`, `floquet`, `critical_kh`, `with_k_h` and their results. The motor is a
-`jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
+`periodic_orbit`, `floquet`, `critical_kh`, `critical_kh_secant`, `with_k_h` and their
+results. The motor is a `jaxflick.params.Motor` (torque > 0: forward run; law in Hz).
 """
 
 from ._analysis import RunMultiplier as RunMultiplier
@@ -58,6 +58,7 @@ from ._model import swimmer_rod as swimmer_rod
 from ._onset import CriticalResult as CriticalResult
 from ._onset import OnsetNotBracketedError as OnsetNotBracketedError
 from ._onset import critical_kh as critical_kh
+from ._onset import critical_kh_secant as critical_kh_secant
 from ._onset import with_k_h as with_k_h
 from ._return_map import DEFAULT_PIECES as DEFAULT_PIECES
 from ._return_map import DEFAULT_STEPS as DEFAULT_STEPS
@@ -137,6 +138,7 @@ __all__ = [
     "Revolution",
     "ShapeChart",
     "critical_kh",
+    "critical_kh_secant",
     "floquet",
     "mode_shape",
     "periodic_orbit",
