@@ -328,8 +328,10 @@ def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
     assert lo < k0 < hi and hi - lo < 0.02
     assert guesses[0] is None
     assert all(g is not None for g in guesses[1:])
-    order = [float(h.k_h) for h in r.history]  # in the order run
-    assert order[0] == 0.37 and order[-1] == k and sorted(order) == list(ks)
+    order = np.array([float(h.k_h) for h in r.history])  # in the order run
+    assert order[0] == pytest.approx(0.37, rel=1e-12)
+    np.testing.assert_allclose(np.sort(order), ks, rtol=1e-12)
+    assert order[-1] == pytest.approx(k, rel=1e-12)
     np.testing.assert_allclose(np.asarray(r.spectral_radii), [rho(x) for x in ks], rtol=1e-9)
     assert np.all(np.isnan(np.asarray(r.multipliers_below)))
     probed = F.critical_kh_secant(model, 0.37, 1.0, k_tol=1e-7, probe=0.05)
