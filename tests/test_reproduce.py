@@ -328,17 +328,22 @@ def test_stage_critical_is_computed_once_and_read_back_whole(tmp_path, monkeypat
 
 def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, monkeypatch):
     """The flick-floquet stage's driving (the searches themselves are `flick.critical_kh`'s
-    tests; stand-ins here): full mode searches the default resolution with side analyses,
-    then the helix one in a bracket around the first k_H** without them, and reports the
-    change; quick mode one search and no change."""
+    and `critical_kh_secant`'s tests; stand-ins here): full mode searches the default
+    resolution with side analyses, then the fine one by the secant iteration from the first
+    k_H** with the slope of its side analyses, and reports the change; quick mode one search
+    and no change."""
     import numpy as np
 
     from jaxflick import flick, stability
     from jaxflick.reproduce import flick_floquet as stage
     from jaxflick.reproduce import stability as stability_stage
 
-    truth = {(20, 30, 200): 0.676, (6, 30, 100): 0.684, (6, 6, 60): 0.384}
+    truth = {(20, 30, 200): 0.676, (40, 40, 400): 0.671, (6, 6, 60): 0.384}
     searches = []
+
+    def fake_secant(model, k_start, slope, **kw):
+        searches.append((model, dict(kw, k_start=k_start, slope=slope)))
+        return types.SimpleNamespace(k_h=truth[model], analyses=2, bracket=np.array([0.67, 0.68]))
 
     def fake_critical(model, **kw):
         searches.append((model, kw))
@@ -366,6 +371,7 @@ def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, mon
         flick, "flick_swimmer", lambda n_hook, n_flagellum, n_body: (n_hook, n_flagellum, n_body)
     )
     monkeypatch.setattr(flick, "critical_kh", fake_critical)
+    monkeypatch.setattr(flick, "critical_kh_secant", fake_secant)
     monkeypatch.setattr(flick, "rigid_flagellum_swimmer", lambda m: m)
     monkeypatch.setattr(flick, "mode_shape", lambda m, a: (x, 1e-8 * (1 + 1j) * x))
     monkeypatch.setattr(stability_stage, "build_swimmer", lambda quick: ("rigid", None))
@@ -375,13 +381,16 @@ def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, mon
     for d in ("full", "quick"):
         (tmp_path / d).mkdir()
     full = stage.run(tmp_path / "full", quick=False)
-    assert [m for m, _ in searches] == [(20, 30, 200), (6, 30, 100)]
-    assert searches[0][1]["probe"] == stage.PROBE and searches[1][1]["probe"] is None
-    lo, hi = searches[1][1]["k_range"]
-    assert lo == pytest.approx(0.97 * 0.676) and hi == pytest.approx(1.06 * 0.676)
+    assert [m for m, _ in searches] == [(20, 30, 200), (40, 40, 400)]
+    assert searches[0][1]["probe"] == stage.PROBE
+    fine_kw = searches[1][1]
+    assert fine_kw["k_start"] == 0.676 and fine_kw["tol"] == stage.FINER_NEWTON_TOL
+    # the side analyses' |multiplier| 1.005 x 0.99 / 0.995 x 0.99 at 0.676 (1 -+ PROBE)
+    assert fine_kw["slope"] == pytest.approx(0.99 * 0.01 / (2 * stage.PROBE * 0.676))
     change = full["coupled_kh_star_resolution_change"]
-    assert change["change"] == pytest.approx(0.676 / 0.684 - 1)
-    assert change["coarser_resolution"] == dict(n_hook=6, n_flagellum=30, n_body=100)
+    assert change["change"] == pytest.approx(0.671 / 0.676 - 1)
+    assert change["finer_resolution"] == dict(n_hook=40, n_flagellum=40, n_body=400)
+    assert change["finer_bracketed"] and change["finer_analyses"] == 2
     assert full["coupled_kh_star"]["ours"] == 0.676 and full["resolution"]["n_body"] == 200
     assert (tmp_path / "full" / "fig_flick_floquet.png").stat().st_size > 10_000
     json.dumps(full)  # serialisable

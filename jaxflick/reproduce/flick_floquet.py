@@ -5,20 +5,20 @@ body + hook + flagellum model by Floquet analysis of the forward run.
 once-per-revolution return map), its leading Floquet multipliers (Arnoldi) and the k_H**
 where the leading pair leaves the unit circle (Illinois iteration on max|multiplier| - 1).
 Full mode: the coupled model's default resolution (hook 20, flagellum 30, body 200 points),
-192 map steps per revolution, and a second search at the "helix" resolution (hook 6,
-flagellum 30, body 100: the smallest whose flagellum resolves the helix; no side analyses)
-for the change of k_H** with resolution; quick mode: the small test resolution (flagellum 6
-segments, not a helix) with 96 steps, one resolution (the change is not computed; the
-change to still finer resolutions is estimated apart by single analyses:
-benchmarks/flick_floquet_resolution.py). Writes
+192 map steps per revolution, and then the "fine" one (hook 40, flagellum 40, body 400) by
+the secant iteration from the default's k_H** and its slope (`flick.critical_kh_secant`;
+no side analyses) for the change of k_H** with resolution; quick mode: the small test
+resolution (flagellum 6 segments, not a helix) with 96 steps, one resolution (the change is
+not computed). Writes
 fig_flick_floquet.png (multipliers on both sides of the onset, max|multiplier| against
 k_H, the critical mode) and compares k_H** with two rigid-flagellum k_H*: that of the
 paper's Eq 7 swimmer built from the coupled model's own discretization
 (`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
 flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
 one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
-opt-in stage in both modes (`--stages flick-floquet`): about an hour in full mode on 2
-cores (8 analyses at the default resolution, ~5 at the helix one).
+opt-in stage in both modes (`--stages flick-floquet`): about two hours in full mode on 2
+cores (7 analyses at the default resolution, 2 at the fine one, each of those several times
+the cost).
 """
 
 from __future__ import annotations
@@ -36,9 +36,12 @@ RESOLUTION = {False: "default", True: "small"}
 K_RANGE = {False: (0.64, 0.72), True: (0.35, 0.45)}
 K_TOL = {False: 2e-4, True: 1e-3}
 PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
-#: full mode's second resolution and its bracket, as multiples of the first's k_H**
-COARSER = "helix"
-COARSER_RANGE = (0.97, 1.06)
+#: full mode's second resolution (its search starts from the first's k_H**), its k_tol and
+#: its orbits' Newton tolerance (the nondimensional residual; at this resolution Newton
+#: converges slowly below it, benchmarks/results_flick_floquet_onset_fine.md)
+FINER = "fine"
+FINER_K_TOL = 1e-3
+FINER_NEWTON_TOL = 1e-8
 
 
 def run(out: Path, quick: bool) -> dict:
@@ -48,6 +51,7 @@ def run(out: Path, quick: bool) -> dict:
         DEFAULT_STEPS,
         RESOLUTIONS,
         critical_kh,
+        critical_kh_secant,
         flick_swimmer,
         mode_shape,
         rigid_flagellum_swimmer,
@@ -69,34 +73,48 @@ def run(out: Path, quick: bool) -> dict:
         k_tol=K_TOL[quick],
         progress=True,
     )
+    k_star = float(crit.k_h)
     change = None
     if not quick:
-        nh_c, nf_c, nb_c = RESOLUTIONS[COARSER]
-        coarse = critical_kh(
-            flick_swimmer(n_hook=nh_c, n_flagellum=nf_c, n_body=nb_c),
-            k_range=tuple(f * float(crit.k_h) for f in COARSER_RANGE),
-            probe=None,
+        # the slope -d max|multiplier| / d k_H from the side analyses at (1 -+ PROBE) k_H**
+        sides = (crit.multipliers_below, crit.multipliers_above)
+        rho_below, rho_above = (float(np.abs(np.asarray(z)[0])) for z in sides)
+        slope = (rho_below - rho_above) / (2 * PROBE * k_star)
+        nh_f, nf_f, nb_f = RESOLUTIONS[FINER]
+        fine = critical_kh_secant(
+            flick_swimmer(n_hook=nh_f, n_flagellum=nf_f, n_body=nb_f),
+            k_star,
+            slope,
             n_steps=n_steps,
             pieces=pieces,
-            k_tol=K_TOL[quick],
+            k_tol=FINER_K_TOL,
             progress=True,
+            tol=FINER_NEWTON_TOL,
         )
         change = {
-            "coarser_resolution": dict(n_hook=nh_c, n_flagellum=nf_c, n_body=nb_c),
-            "coarser_kh_star": float(coarse.k_h),
-            "change": float(crit.k_h) / float(coarse.k_h) - 1.0,
-            "note": f"k_H** at this stage's resolution over that at the {COARSER!r} one, - 1",
+            "finer_resolution": dict(n_hook=nh_f, n_flagellum=nf_f, n_body=nb_f),
+            "finer_kh_star": float(fine.k_h),
+            "finer_k_tol": FINER_K_TOL,
+            "finer_newton_tol": FINER_NEWTON_TOL,
+            "finer_analyses": int(fine.analyses),
+            "finer_bracketed": bool(np.all(np.isfinite(np.asarray(fine.bracket)))),
+            "change": float(fine.k_h) / k_star - 1.0,
+            "note": f"k_H** at the {FINER!r} resolution over that at this stage's, - 1",
         }
     rigid, _ = build_swimmer(quick=False)  # the stability stage's full-mode model
     k_rigid = float(stability.critical_kh(rigid).k_h)
     k_same = float(stability.critical_kh(rigid_flagellum_swimmer(model)).k_h)
-    k_star = float(crit.k_h)
     x, d = mode_shape(model, crit.analysis)
     below, above = (k_star * (1 - PROBE), k_star * (1 + PROBE))
     note = (
         f"coupled model at hook/flagellum/body {n_hook}/{n_flag}/{n_body} points, "
         f"{n_steps * pieces} map steps per revolution, constant motor torque"
     )
+    if change is not None:
+        note += (
+            f"; at {nh_f}/{nf_f}/{nb_f} points k_H** = {change['finer_kh_star']:.4f} "
+            f"({100 * change['change']:+.2f}%)"
+        )
     fig = fig_flick_floquet(
         [
             dict(k_h=below, multipliers=np.asarray(crit.multipliers_below)),
@@ -125,8 +143,8 @@ def run(out: Path, quick: bool) -> dict:
             "note": f"k_H** of the coupled model (flexible hook and flagellum, free body) at "
             f"the {RESOLUTION[quick]!r} resolution vs the paper's rigid-flagellum k_H*; read "
             "it against rigid_kh_star_same_resolution (the paper's model at this "
-            "resolution); its change with resolution: coupled_kh_star_resolution_change "
-            "(full mode only)",
+            "resolution); its change to the finer resolution: "
+            "coupled_kh_star_resolution_change (full mode only)",
         },
         "coupled_kh_star_resolution_change": change,
         "rigid_kh_star": k_rigid,
