@@ -46,8 +46,8 @@ class CriticalResult(eqx.Module):
 
     **Attributes:** `k_h` (k_H**); `iterations` (Illinois steps after the bracket's two
     ends, or secant analyses after the first); `bracket` (2,) the last interval holding the
-    root; `multipliers` (k,) complex at
-    k_h, `multipliers_below` / `multipliers_above` (k,) at k_h (1 -+ `probe`; nan without);
+    root; `multipliers` (k,) complex at k_h, `multipliers_below` / `multipliers_above` (k,)
+    at k_h (1 -+ `probe`; nan without);
     `angle` (rad per revolution, |arg| of the critical multiplier) and `frequency` (Hz,
     angle / (2 pi period): the rate at which the growing mode turns relative to the orbit);
     `period` (s, of the orbit at k_h); `complex_pair` (bool: the critical multiplier is
@@ -268,7 +268,7 @@ def critical_kh_secant(
     decides the stop is measured at this resolution, not the given one.
 
     **Arguments:** `model` (template, as `critical_kh`); `k_start` (> 0); `slope`
-    (-d max|multiplier| / d k_H at the onset, > 0: the orbit stiffens stable); `probe` (as
+    (-d max|multiplier| / d k_H at the onset, > 0: a stiffer hook is more stable); `probe` (as
     `critical_kh`; default None: no side analyses); `k_tol`; `max_analyses` (>= 2, the
     side analyses apart); the rest as `critical_kh`.
     **Returns:** `CriticalResult`; its `bracket` is the closest pair of analysed k_H on
