@@ -256,9 +256,9 @@ def write_secant_report(args, out):
         + (f", load average {out['load']:.1f} at the start. " if "load" in out else ". ")
         + "`flick.critical_kh_secant`: the secant iteration on max|mu| - 1 of `flick.floquet` "
         f"(default map, 192 steps per revolution), from k_H = {out['secant']} and one Newton "
-        f"step with the slope {out['slope']}, each orbit after the first from the previous "
-        f"one; stopped when the root of the last two analyses is within {k_tol} k_H of the "
-        "last one. Rigid k_H*: `flick.rigid_flagellum_swimmer` of the same resolution.",
+        f"step with the slope {out['slope']}; stopped when the root of the last two "
+        f"analyses is within {k_tol} k_H of the last one. Rigid k_H*: "
+        "`flick.rigid_flagellum_swimmer` of the same resolution.",
         "",
         "| resolution (hook/flagellum/body) | analysis | k_H | max\\|mu\\| - 1 | leading "
         "multiplier (Ritz residual) | Newton steps (JVPs), orbit residual | Arnoldi JVPs |",

@@ -232,7 +232,6 @@ class _FakeOrbit:
     def __init__(self, k):
         self.period = jnp.asarray(1e-3 * (1 + k))  # s, any smooth function of k
         self.jvps = jnp.asarray(3)
-        self.state = jnp.asarray([k])  # stands for the orbit's flat state
 
 
 class _FakeFloquet:
@@ -292,9 +291,8 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
 def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
     """The secant search on the stand-in analysis of the test above (root k0 = 0.39,
     -d rho / dk = 2 there): from 0.37 with a wrong slope (1, half the true one) it finds k0
-    to k_tol, every orbit after the first started from the previous one's state, the stop
-    decided by the measured slope; the bracket is the closest pair on both sides; with a
-    start that never changes sign the bracket is nan."""
+    to k_tol, the stop decided by the measured slope; the bracket is the closest pair on
+    both sides; with a start that never changes sign the bracket is nan."""
     from jaxflick.flick import _onset
 
     k0 = 0.39
@@ -305,13 +303,7 @@ def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
     def per_k(m):
         return float(m.k_h(0.0))
 
-    guesses = []
-
-    def fake_orbit(m, guess=None, **kw):
-        guesses.append(None if guess is None else float(np.asarray(guess)[0]))
-        return _FakeOrbit(per_k(m))
-
-    monkeypatch.setattr(_onset, "periodic_orbit", fake_orbit)
+    monkeypatch.setattr(_onset, "periodic_orbit", lambda m, **kw: _FakeOrbit(per_k(m)))
     monkeypatch.setattr(
         _onset,
         "floquet",
@@ -326,8 +318,6 @@ def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
     # the first step (slope 1, half the true 2 x rho) overshoots past the root: bracketed
     lo, hi = np.asarray(r.bracket)
     assert lo < k0 < hi and hi - lo < 0.02
-    assert guesses[0] is None
-    assert all(g is not None for g in guesses[1:])
     order = np.array([float(h.k_h) for h in r.history])  # in the order run
     assert order[0] == pytest.approx(0.37, rel=1e-12)
     np.testing.assert_allclose(np.sort(order), ks, rtol=1e-12)

@@ -3,8 +3,8 @@ the forward run's periodic orbit crosses the unit circle.
 
 k_H** is the root of max|multiplier|(k_H) - 1 (`floquet`) by the Illinois (safeguarded false
 position) iteration inside a bracket, each k_H's orbit from its own warm-up (`critical_kh`),
-or by the secant iteration from a guess and a slope, each orbit from the previous one
-(`critical_kh_secant`: for costly resolutions, started from a coarser one's onset).
+or by the secant iteration from a guess and a slope (`critical_kh_secant`: for costly
+resolutions, started from a coarser one's onset).
 References: docs/references.md, "Coupled model, its stability".
 """
 
@@ -83,16 +83,15 @@ class OnsetNotBracketedError(ValueError):
 
 
 def _analyser(model, progress, floquet_kwargs, orbit_kwargs):
-    """(done, analyse): `analyse(k, guess=None)` runs one Floquet analysis of the model at
-    k_H = k (orbit from `guess`, else from the model's own start), stores it in `done`
-    {k: FloquetResult} and returns max|multiplier| - 1."""
+    """(done, analyse): `analyse(k)` runs one Floquet analysis of the model at k_H = k (its
+    orbit by `periodic_orbit` with `orbit_kwargs`), stores it in `done` {k: FloquetResult}
+    and returns max|multiplier| - 1."""
     done = {}
     t0 = time.perf_counter()
 
-    def analyse(k, guess=None):
+    def analyse(k):
         m = with_k_h(model, k)
-        kw = orbit_kwargs if guess is None else dict(orbit_kwargs, guess=guess)
-        orbit = periodic_orbit(m, **kw)
+        orbit = periodic_orbit(m, **orbit_kwargs)
         fl = floquet(m, orbit=orbit, **floquet_kwargs)
         done[k] = fl
         if progress:
@@ -107,15 +106,15 @@ def _analyser(model, progress, floquet_kwargs, orbit_kwargs):
     return done, analyse
 
 
-def _critical_result(done, c, iterations, bracket, probe, analyse, guess):
+def _critical_result(done, c, iterations, bracket, probe, analyse):
     """The `CriticalResult` at the last analysed k_H = c, after the side analyses at
     c (1 -+ probe) (none for probe None: nan multipliers)."""
     fl = done[c]
     if probe is None:
         side_below = side_above = jnp.full_like(fl.multipliers, jnp.nan)
     else:
-        analyse(c * (1 - probe), guess)
-        analyse(c * (1 + probe), guess)
+        analyse(c * (1 - probe))
+        analyse(c * (1 + probe))
         side_below = done[c * (1 - probe)].multipliers
         side_above = done[c * (1 + probe)].multipliers
     period = fl.orbit.period
@@ -237,7 +236,7 @@ def critical_kh(
             side = 1
         if gc == 0.0 or abs(b - a) <= k_tol * c or step <= k_tol * c:
             break
-    return _critical_result(done, c, it, sorted((a, b)), probe, analyse, None)
+    return _critical_result(done, c, it, sorted((a, b)), probe, analyse)
 
 
 def critical_kh_secant(
@@ -261,11 +260,12 @@ def critical_kh_secant(
     For resolutions where one analysis is too costly for a bracketed search
     (`critical_kh`): started at a coarser resolution's k_H** with its slope, it needs two
     analyses where the onset moved little. The first analysis at `k_start`, the second one
-    Newton step on with dg/dk_H = -`slope`, then secant steps on the last two analyses; every
-    orbit after the first starts from the previous one (`periodic_orbit`'s `guess`, its
-    warm-up first). It stops when the secant root of the last two analyses is within k_tol x
-    k_H of the last analysed k_H, which it returns with its multipliers: the slope that
-    decides the stop is measured at this resolution, not the given one.
+    Newton step on with dg/dk_H = -`slope`, then secant steps on the last two analyses; each
+    orbit from its own warm-up, as in `critical_kh` (at the fine resolution the warm-up from
+    the previous k_H's orbit left a transient that turned the motor backward). It stops when
+    the secant root of the last two analyses is within k_tol x k_H of the last analysed k_H,
+    which it returns with its multipliers: the slope that decides the stop is measured at
+    this resolution, not the given one.
 
     **Arguments:** `model` (template, as `critical_kh`); `k_start` (> 0); `slope`
     (-d max|multiplier| / d k_H at the onset, > 0: a stiffer hook is more stable); `probe` (as
@@ -281,15 +281,15 @@ def critical_kh_secant(
     _check_int("max_analyses", max_analyses, 2)
     check_range("k_start", k_start, high=100.0)
     check_range("slope", slope, high=1e3)
-    orbit_kwargs = dict(orbit_kwargs, n_steps=n_steps, richardson=richardson, pieces=pieces)
-    guess = orbit_kwargs.pop("guess", None)
     done, analyse = _analyser(
-        model, progress, dict(n_multipliers=n_multipliers, krylov_dim=krylov_dim), orbit_kwargs
+        model,
+        progress,
+        dict(n_multipliers=n_multipliers, krylov_dim=krylov_dim),
+        dict(orbit_kwargs, n_steps=n_steps, richardson=richardson, pieces=pieces),
     )
     ks, gs = [float(k_start)], []
     while True:
-        gs.append(analyse(ks[-1], guess))
-        guess = done[ks[-1]].orbit.state
+        gs.append(analyse(ks[-1]))
         if len(ks) == 1:
             k_next = ks[-1] + gs[-1] / float(slope)
         else:
@@ -315,4 +315,4 @@ def critical_kh_secant(
         ks.append(k_next)
     pairs = [(a, b) for a, ga in zip(ks, gs) for b, gb in zip(ks, gs) if a < b and ga * gb < 0]
     bracket = min(pairs, key=lambda p: p[1] - p[0]) if pairs else (np.nan, np.nan)
-    return _critical_result(done, ks[-1], len(ks) - 1, bracket, probe, analyse, guess)
+    return _critical_result(done, ks[-1], len(ks) - 1, bracket, probe, analyse)
