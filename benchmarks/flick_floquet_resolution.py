@@ -22,7 +22,8 @@ resolutions where an analysis is too costly for a bracketed search: the first an
 secant steps on the last two analyses, until the root predicted from the last two is within
 k_tol x k_H of the last analysed k_H. `--newton-tol` is the orbits' Newton tolerance. Writes
 results_flick_floquet_onset[_TAG].md and .json (the .json after every resolution);
-`--report` rewrites the .md from the .json.
+`--report` rewrites the .md from the .json (also of a search that stopped before its end,
+whose .json holds the analyses it finished).
 """
 
 from __future__ import annotations
@@ -280,6 +281,12 @@ def write_secant_report(args, out):
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        if "k_h" not in r:  # a search that stopped before its end (its analyses are above)
+            lines.append(
+                f"| {'/'.join(map(str, r['resolution']))} | not finished after "
+                f"{len(r['analyses'])} analyses | | | | {r['rigid_k_h']:.4f} | | |"
+            )
+            continue
         lines.append(
             f"| {'/'.join(map(str, r['resolution']))} | {r['k_h']:.4f} | "
             f"{r['root_of_last_two']:.5f} | {'yes' if r['bracketed'] else 'no'} | "

@@ -16,9 +16,9 @@ paper's Eq 7 swimmer built from the coupled model's own discretization
 (`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
 flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
 one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
-opt-in stage in both modes (`--stages flick-floquet`): about two hours in full mode on 2
-cores (7 analyses at the default resolution, 2 at the fine one, each of those several times
-the cost).
+opt-in stage in both modes (`--stages flick-floquet`): about two and a half hours in full
+mode on 2 cores (7 analyses at the default resolution, 2 at the fine one of about an hour
+each).
 """
 
 from __future__ import annotations
