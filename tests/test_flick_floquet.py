@@ -247,10 +247,10 @@ class _FakeFloquet:
         self.k_h = jnp.asarray(k)
 
 
-def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch):
-    """The onset search on a stand-in analysis with a known answer (the orbit and the
-    multipliers replaced by rho(k) = exp(2 (k0 - k)), root k0 = 0.39): it finds k0 to
-    k_tol, brackets it, and reports the pair, its frequency and every analysed k."""
+@pytest.fixture
+def stand_in(monkeypatch):
+    """The onset searches' analysis replaced by a stand-in with a known spectral radius
+    rho(k) = exp(2 (k0 - k)), root k0 = 0.39. Returns (k0, rho)."""
     from jaxflick.flick import _onset
 
     k0 = 0.39
@@ -267,6 +267,14 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
         "floquet",
         lambda m, orbit, **kw: _FakeFloquet(m, orbit, per_k(m), rho),
     )
+    return k0, rho
+
+
+def test_critical_kh_root_finding_on_a_known_spectral_radius(model, stand_in):
+    """The onset search on a stand-in analysis with a known answer (the orbit and the
+    multipliers replaced by rho(k) = exp(2 (k0 - k)), root k0 = 0.39): it finds k0 to
+    k_tol, brackets it, and reports the pair, its frequency and every analysed k."""
+    k0, rho = stand_in
     r = F.critical_kh(model, k_range=(0.35, 0.45), k_tol=1e-7)
     k = float(r.k_h)
     assert k == pytest.approx(k0, rel=1e-6)
@@ -288,27 +296,12 @@ def test_critical_kh_root_finding_on_a_known_spectral_radius(model, monkeypatch)
         F.critical_kh(model, k_range=(0.40, 0.45))
 
 
-def test_critical_kh_secant_on_a_known_spectral_radius(model, monkeypatch):
+def test_critical_kh_secant_on_a_known_spectral_radius(model, stand_in):
     """The secant search on the stand-in analysis of the test above (root k0 = 0.39,
     -d rho / dk = 2 there): from 0.37 with a wrong slope (1, half the true one) it finds k0
     to k_tol, the stop decided by the measured slope; the bracket is the closest pair on
     both sides; with a start that never changes sign the bracket is nan."""
-    from jaxflick.flick import _onset
-
-    k0 = 0.39
-
-    def rho(k):
-        return float(np.exp(2.0 * (k0 - k)))
-
-    def per_k(m):
-        return float(m.k_h(0.0))
-
-    monkeypatch.setattr(_onset, "periodic_orbit", lambda m, **kw: _FakeOrbit(per_k(m)))
-    monkeypatch.setattr(
-        _onset,
-        "floquet",
-        lambda m, orbit, **kw: _FakeFloquet(m, orbit, per_k(m), rho),
-    )
+    k0, rho = stand_in
     r = F.critical_kh_secant(model, 0.37, 1.0, k_tol=1e-7)
     k = float(r.k_h)
     assert k == pytest.approx(k0, rel=1e-6)
