@@ -38,7 +38,7 @@ K_TOL = {False: 2e-4, True: 1e-3}
 PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
 #: full mode's second resolution (its search starts from the first's k_H**), its k_tol and
 #: its orbits' Newton tolerance (the nondimensional residual; there each Newton step costs
-#: 20-30 JVPs, benchmarks/results_flick_floquet_resolution_fine.md)
+#: 19-30 JVPs, benchmarks/results_flick_floquet_onset_fine.md)
 FINER = "fine"
 FINER_K_TOL = 1e-3
 FINER_NEWTON_TOL = 1e-8
