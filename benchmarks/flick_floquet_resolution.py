@@ -44,6 +44,13 @@ from jaxflick.params import Motor
 HERE = Path(__file__).resolve().parent
 
 
+def _swimmer(nh, nf, nb):
+    """The coupled swimmer (Table I, constant motor torque 2000 pN nm) at hook / flagellum /
+    body resolution nh / nf / nb, and the rigid-flagellum k_H* of the same discretization."""
+    m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
+    return m, float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--k-h", type=float)
@@ -67,8 +74,7 @@ def main():
     load = os.getloadavg()[0]
     rows = []
     for nh, nf, nb in args.resolution:
-        m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
-        k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+        m, k_rigid = _swimmer(nh, nf, nb)
         t0 = time.perf_counter()
         fl = F.floquet(F.with_k_h(m, args.k_h))
         wall = time.perf_counter() - t0
@@ -140,8 +146,7 @@ def main_search(args):
     tag = f"_{args.tag}" if args.tag else ""
     rows = []
     for nh, nf, nb in args.resolution:
-        m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
-        k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+        m, k_rigid = _swimmer(nh, nf, nb)
         t0 = time.perf_counter()
         r = F.critical_kh(
             m, k_range=tuple(args.search), k_tol=args.k_tol, probe=None, progress=True
@@ -217,8 +222,7 @@ def main_secant(args):
         rows=[],
     )
     for nh, nf, nb in args.resolution:
-        m = F.flick_swimmer(motor=Motor(2000e-21), n_hook=nh, n_flagellum=nf, n_body=nb)
-        k_rigid = float(stability.critical_kh(F.rigid_flagellum_swimmer(m)).k_h)
+        m, k_rigid = _swimmer(nh, nf, nb)
         t0 = time.perf_counter()
         r = F.critical_kh_secant(
             m, args.secant, args.slope, k_tol=args.k_tol, progress=True, tol=args.newton_tol
@@ -233,7 +237,7 @@ def main_secant(args):
                 k_h=float(r.k_h),
                 residual=float(r.residual),
                 root_of_last_two=k2 - g2 * (k2 - k1) / (g2 - g1),
-                bracketed=bool(np.all(np.isfinite(np.asarray(r.bracket)))),
+                bracketed=r.bracketed,
                 slope=-(g2 - g1) / (k2 - k1),
                 wall=time.perf_counter() - t0,
             )

@@ -310,7 +310,7 @@ def test_critical_kh_secant_on_a_known_spectral_radius(model, stand_in):
     assert ks.size == int(r.analyses) == int(r.iterations) + 1 <= 8
     # the first step (slope 1, half the true 2 x rho) overshoots past the root: bracketed
     lo, hi = np.asarray(r.bracket)
-    assert lo < k0 < hi and hi - lo < 0.02
+    assert lo < k0 < hi and hi - lo < 0.02 and r.bracketed
     order = np.array([float(h.k_h) for h in r.history])  # in the order run
     assert order[0] == pytest.approx(0.37, rel=1e-12)
     np.testing.assert_allclose(np.sort(order), ks, rtol=1e-12)
@@ -323,7 +323,7 @@ def test_critical_kh_secant_on_a_known_spectral_radius(model, stand_in):
     # the true slope from below: every analysis stays on the soft side, no bracket
     one_sided = F.critical_kh_secant(model, 0.30, 2.0 * rho(0.30), k_tol=1e-3)
     assert float(one_sided.k_h) == pytest.approx(k0, rel=1e-3)
-    assert np.all(np.isnan(np.asarray(one_sided.bracket)))
+    assert np.all(np.isnan(np.asarray(one_sided.bracket))) and not one_sided.bracketed
     with pytest.raises(ValueError, match="slope"):
         F.critical_kh_secant(model, 0.37, -1.0)
     with pytest.raises(ValueError, match="max_analyses"):

@@ -343,7 +343,7 @@ def test_flick_floquet_stage_searches_two_resolutions_in_full_mode(tmp_path, mon
 
     def fake_secant(model, k_start, slope, **kw):
         searches.append((model, dict(kw, k_start=k_start, slope=slope)))
-        return types.SimpleNamespace(k_h=truth[model], analyses=2, bracket=np.array([0.67, 0.68]))
+        return types.SimpleNamespace(k_h=truth[model], analyses=2, bracketed=True)
 
     def fake_critical(model, **kw):
         searches.append((model, kw))

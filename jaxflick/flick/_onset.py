@@ -77,6 +77,11 @@ class CriticalResult(eqx.Module):
     analysis: FloquetResult
     history: tuple
 
+    @property
+    def bracketed(self) -> bool:
+        """Whether `bracket` holds the root (False where a secant search stayed on one side)."""
+        return bool(np.all(np.isfinite(np.asarray(self.bracket))))
+
 
 class OnsetNotBracketedError(ValueError):
     """`critical_kh`'s `k_range` does not bracket k_H** (no change of stability over it)."""

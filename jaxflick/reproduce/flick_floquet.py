@@ -97,7 +97,7 @@ def run(out: Path, quick: bool) -> dict:
             "finer_k_tol": FINER_K_TOL,
             "finer_newton_tol": FINER_NEWTON_TOL,
             "finer_analyses": int(fine.analyses),
-            "finer_bracketed": bool(np.all(np.isfinite(np.asarray(fine.bracket)))),
+            "finer_bracketed": fine.bracketed,
             "change": float(fine.k_h) / k_star - 1.0,
             "note": f"k_H** at the {FINER!r} resolution over that at this stage's, - 1",
         }
