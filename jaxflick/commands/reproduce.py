@@ -28,8 +28,8 @@ def register(subparsers):
         description=(
             "Run the pipeline (hook, hydrodynamics, stability, flexible flagellum, runs; the "
             "coupled-swimmer flick stage, about half an hour, only when named: --stages ... flick; "
-            "the coupled model's Floquet onset, about an hour (15-20 min with --quick), only "
-            "when named, also with --quick: --stages flick-floquet) "
+            "the coupled model's Floquet onset at two resolutions, hours (15-20 min with "
+            "--quick), only when named, also with --quick: --stages flick-floquet) "
             "and write the figures as PNG plus summary.json (results only, the same for the "
             "same inputs and code), timings.json and report.md into --out. Finished stages are "
             "re-used on a second call with the same code; --force redoes them. --quick runs "

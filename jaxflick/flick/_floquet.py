@@ -4,17 +4,19 @@ The return map P and its chart: `_return_map`.
 
 **Periodic orbit** (`periodic_orbit`): the fixed point u* = P(u*) by inexact Newton-Krylov,
 each Newton step (DP - I) du = -(P(u) - u) solved by GMRES on matrix-free JVPs of P, from a
-short `simulate` run carried to the next section. **Multipliers** (`floquet`): eigenvalues
-of the Hessenberg matrix of an Arnoldi iteration (classical Gram-Schmidt twice) on JVPs of P at
-u*; the leading ones converge first since most multipliers of the stiff elastic modes are ~0.
-GMRES is written on the same Arnoldi process, with the least-squares residual checked at every
-step, so it stops at the first JVP that reaches the tolerance (lineax's GMRES runs whole
-restart cycles plus a residual product; here one JVP is a whole revolution). Newton, GMRES
+short `simulate` run carried to the next section; each solve only as tight as the last
+step's linear model proved accurate (Eisenstat-Walker forcing, `_krylov.newton_krylov`).
+**Multipliers** (`floquet`): eigenvalues of the Hessenberg matrix of an Arnoldi iteration
+(classical Gram-Schmidt twice) on JVPs of P at u*; the leading ones converge first since
+most multipliers of the stiff elastic modes are ~0. GMRES is written on the same Arnoldi
+process, with the least-squares residual checked at every step, so it stops at the first JVP
+that reaches the tolerance (lineax's GMRES runs whole restart cycles plus a residual product;
+here one JVP is a whole revolution). Newton, GMRES
 and Arnoldi are host loops around ONE compiled JVP of P (and the compiled revolution of
 `return_map`): compiling the revolution's JVP dominates the first call, and a loop compiled
 around it would compile it again for every solver.
 References: docs/references.md, "Coupled model, its stability" (Sanchez et al. 2004,
-Viswanath 2007, the ARPACK guide).
+Viswanath 2007, the ARPACK guide, Eisenstat & Walker 1996).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import numpy as np
 
 from .._validate import check_range
 from ._dynamics import body_frame_rod, initial_state, unpack
-from ._krylov import arnoldi, gmres
+from ._krylov import arnoldi, newton_krylov
 from ._model import FlickSwimmer
 from ._return_map import (
     _TWO_PI,
@@ -75,28 +77,6 @@ class PeriodicOrbit(eqx.Module):
     pieces: int = eqx.field(static=True)
 
 
-def _newton_krylov(model, chart, u, m, steps, tol, max_newton, krylov_dim, gmres_rtol):
-    """Inexact Newton from u, with m = `_map_coordinates` at u. Returns (u, |P(u) - u|,
-    steps, JVPs, maps, `_map_coordinates` at the returned u).
-
-    Stops at tol, at max_newton, or when a step no longer reduces the residual (0.9x)."""
-    r = m[0] - u
-    res, prev = float(np.linalg.norm(r)), np.inf
-    it = jvps = maps = 0
-    while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
-
-        def matvec(d, u=u):
-            return _map_jvp(model, chart, u, jnp.asarray(d), *steps)[1] - d
-
-        du, k, _ = gmres(matvec, -r, krylov_dim, gmres_rtol)
-        u = u + jnp.asarray(du)
-        m = _map_coordinates(model, chart, u, *steps)
-        r = m[0] - u
-        prev, res = res, float(jnp.linalg.norm(r))
-        it, jvps, maps = it + 1, jvps + k, maps + 1
-    return u, res, it, jvps, maps, m
-
-
 def _carry_to_section(model, v, n_steps):
     """v carried forward to the next section psi = 0 mod 2 pi (unchanged if on one)."""
     psi = float(v[7])
@@ -119,6 +99,7 @@ def periodic_orbit(
     max_newton: int = 12,
     krylov_dim: int = 40,
     gmres_rtol: float = 1e-6,
+    forcing: str = "adaptive",
     throw: bool = True,
 ) -> PeriodicOrbit:
     """The relative periodic orbit of a forward run: the fixed point of the return map P.
@@ -141,7 +122,10 @@ def periodic_orbit(
       `n_steps` x `pieces` steps from one compiled piece).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
     - `max_newton` (>= 1), `krylov_dim` (most GMRES steps per Newton step, >= 2),
-      `gmres_rtol` (relative residual of each linear solve, in (0, 1)).
+      `gmres_rtol` (relative residual of each linear solve, in (0, 1): every solve's with
+      `forcing` "constant", the tightest with "adaptive").
+    - `forcing`: "adaptive" (Eisenstat-Walker: each solve only as tight as the last step's
+      linear model proved accurate; Eisenstat & Walker 1996) or "constant".
     - `throw`: raise when Newton does not reach `tol` (else see `converged`).
 
     **Returns:** `PeriodicOrbit`.
@@ -156,6 +140,8 @@ def periodic_orbit(
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
     check_range("gmres_rtol", gmres_rtol, high=1.0, high_inclusive=False)
+    if forcing not in ("adaptive", "constant"):
+        raise ValueError(f"forcing = {forcing!r} is invalid: need 'adaptive' or 'constant'")
     check_range("warmup", warmup, low_inclusive=guess is not None, high=1.0, unit="s")
     # the warm-up relaxes the fast modes (the hook's twist, stretching) that a fixed step in
     # psi cannot follow: e.g. a neighbouring k_H's orbit carries the other k_H's twist
@@ -169,18 +155,27 @@ def periodic_orbit(
         )
     v = _carry_to_section(model, v, n_steps)
     chart = shape_chart(model, v)
-    u0 = chart.coordinates(model, v)
     steps = (int(n_steps), richardson, int(pieces))
-    u, res, it, jvps, maps, (_, x_end, q_end, period) = _newton_krylov(
-        model,
-        chart,
+
+    def evaluate(u):  # P(u) - u and `_map_coordinates` at u
+        m = _map_coordinates(model, chart, jnp.asarray(u), *steps)
+        return np.asarray(m[0]) - u, m
+
+    def linearize(u):  # d -> (DP(u) - I) d
+        u = jnp.asarray(u)
+        return lambda d: np.asarray(_map_jvp(model, chart, u, jnp.asarray(d), *steps)[1]) - d
+
+    u0 = np.asarray(chart.coordinates(model, v))
+    u, res, it, jvps, (_, x_end, q_end, period) = newton_krylov(
+        evaluate,
+        linearize,
         u0,
-        _map_coordinates(model, chart, u0, *steps),
-        steps,
+        evaluate(u0),
         float(tol),
         int(max_newton),
         min(int(krylov_dim), chart.size),
         float(gmres_rtol),
+        forcing,
     )
     v_star = chart.state(model, u)
     converged = bool(res <= tol)
@@ -196,7 +191,7 @@ def periodic_orbit(
         residual=jnp.asarray(res),
         newton_steps=jnp.asarray(it),
         jvps=jnp.asarray(jvps),
-        maps=jnp.asarray(maps + 1),
+        maps=jnp.asarray(it + 1),
         converged=jnp.asarray(converged),
         period=period,
         displacement=x_end * 1e-6,

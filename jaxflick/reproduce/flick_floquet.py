@@ -16,9 +16,9 @@ paper's Eq 7 swimmer built from the coupled model's own discretization
 (`flick.rigid_flagellum_swimmer`, the like-for-like reference: at the small resolution the
 flagellum's 6 segments do not resolve the helix and this k_H* is far below the converged
 one) and that of the `stability` stage's surface-Stokeslet swimmer, both computed here. An
-opt-in stage in both modes (`--stages flick-floquet`): about two and a half hours in full
-mode on 2 cores (7 analyses at the default resolution, 2 at the fine one of about an hour
-each).
+opt-in stage in both modes (`--stages flick-floquet`): hours in full mode on 2 cores (7
+analyses at the default resolution, 2 or 3 at the fine one, where a JVP of the return map
+costs several times the default's: benchmarks/results_flick_floquet_onset_fine.md).
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ K_RANGE = {False: (0.64, 0.72), True: (0.35, 0.45)}
 K_TOL = {False: 2e-4, True: 1e-3}
 PROBE = 0.05  # the side analyses at k_H** (1 -+ PROBE)
 #: full mode's second resolution (its search starts from the first's k_H**), its k_tol and
-#: its orbits' Newton tolerance (the nondimensional residual; there each Newton step costs
-#: 19-30 JVPs, benchmarks/results_flick_floquet_onset_fine.md)
+#: its orbits' Newton tolerance (the nondimensional residual; there Newton converges slowly,
+#: benchmarks/results_flick_floquet_onset_fine.md)
 FINER = "fine"
 FINER_K_TOL = 1e-3
 FINER_NEWTON_TOL = 1e-8
