@@ -88,28 +88,18 @@ def test_arnoldi_and_gmres_on_a_known_matrix():
     np.testing.assert_allclose(x, np.linalg.solve(np.asarray(a) - np.eye(n), b), rtol=1e-7)
 
 
-def test_forcing_term_floor_and_cap():
-    """Eisenstat-Walker choice 1: the gap between the residual reached and the linear
-    model's, over the last residual; never below 0.5 tol / res nor eta_min, never above
-    ETA_MAX."""
-    assert KR.forcing_term(2e-4, 1e-2, 1e-4, 1e-12, 1e-9) == pytest.approx(1e-2)
-    assert KR.forcing_term(1e-4, 1e-2, 1e-4, 1e-14, 1e-9) == 1e-9  # model exact: eta_min
-    assert KR.forcing_term(1e-6, 1e-2, 1e-6, 1e-8, 1e-9) == pytest.approx(5e-3)  # 0.5 tol/res
-    assert KR.forcing_term(9e-3, 1e-2, 1e-4, 1e-12, 1e-9) == KR.ETA_MAX
-
-
 @pytest.mark.parametrize("jacobian_error", [0.0, 0.3])
-def test_newton_krylov_reaches_the_fixed_point_with_either_forcing(jacobian_error):
-    """On P(u) = A u + b + 0.05 (u . u) w (n = 60, A's spectrum like the return map's: a few
-    multipliers of modulus 0.5-0.95, the rest < 0.05) from a start 0.3 away, with an exact
-    Jacobian or one wrong by a rank-one term (Newton then converges linearly, as on the fine
-    resolution's orbit): both forcings reach |P(u) - u| <= 1e-11 at the same fixed point
-    (1e-10), and the adaptive one in fewer products than GMRES to 1e-6 each step."""
+def test_newton_krylov_reaches_a_known_fixed_point(jacobian_error):
+    """The periodic orbit's Newton loop (`_krylov.newton_krylov`) on P(u) = A u + b + 0.05
+    (u . u) w (n = 60, A non-normal with a spectrum like the return map's: multipliers 0.95,
+    -0.8, 0.7, 0.5, the rest < 0.05) from a start 0.3 away: with the exact Jacobian it
+    converges quadratically (at most 4 steps to |P(u) - u| <= 1e-11); with one wrong by a
+    rank-one term, linearly (more steps), to the same fixed point (1e-10)."""
     rng = np.random.default_rng(3)
     n = 60
     lam = np.concatenate([[0.95, -0.8, 0.7, 0.5], 0.05 * rng.random(n - 4)])
     q, _ = np.linalg.qr(rng.standard_normal((n, n)))
-    v = q + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)  # a non-normal A
+    v = q + 0.3 * rng.standard_normal((n, n)) / np.sqrt(n)
     a = v @ np.diag(lam) @ np.linalg.inv(v)
     w, b = (rng.standard_normal(n) / np.sqrt(n) for _ in range(2))
     e = jacobian_error * np.outer(rng.standard_normal(n), rng.standard_normal(n)) / n
@@ -127,16 +117,13 @@ def test_newton_krylov_reaches_the_fixed_point_with_either_forcing(jacobian_erro
             a + 0.1 * np.outer(w, u_star) - np.eye(n), evaluate(u_star)[0]
         )
     u0 = u_star + 0.3 * rng.standard_normal(n) / np.sqrt(n)
-    out = {}
-    for forcing in ("constant", "adaptive"):
-        u, res, it, products, _ = KR.newton_krylov(
-            evaluate, linearize, u0, evaluate(u0), 1e-11, 30, n, 1e-6, forcing
-        )
-        print(forcing, "Newton steps", it, "products", products, "residual", res)
-        assert res <= 1e-11
-        np.testing.assert_allclose(u, u_star, atol=1e-10)
-        out[forcing] = products
-    assert out["adaptive"] < out["constant"]
+    u, res, it, products, _ = KR.newton_krylov(
+        evaluate, linearize, u0, evaluate(u0), 1e-11, 30, n, 1e-6
+    )
+    print("Newton steps", it, "products", products, "residual", res)
+    assert res <= 1e-11
+    np.testing.assert_allclose(u, u_star, atol=1e-10)
+    assert it <= 4 if jacobian_error == 0.0 else it > 4
 
 
 @pytest.mark.slow
@@ -410,8 +397,6 @@ def test_bad_input(model):
         F.return_map(model, F.initial_state(model), n_steps=2)
     with pytest.raises(ValueError, match="tol"):
         F.periodic_orbit(model, tol=-1.0)
-    with pytest.raises(ValueError, match="forcing"):
-        F.periodic_orbit(model, forcing="exact")
     with pytest.raises(ValueError, match=r"k_range\[1\]"):
         F.critical_kh(model, k_range=(0.5, 0.4))
     with pytest.raises(ValueError, match="krylov_dim"):

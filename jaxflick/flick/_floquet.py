@@ -4,19 +4,18 @@ The return map P and its chart: `_return_map`.
 
 **Periodic orbit** (`periodic_orbit`): the fixed point u* = P(u*) by inexact Newton-Krylov,
 each Newton step (DP - I) du = -(P(u) - u) solved by GMRES on matrix-free JVPs of P, from a
-short `simulate` run carried to the next section; each solve only as tight as the last
-step's linear model proved accurate (Eisenstat-Walker forcing, `_krylov.newton_krylov`).
+short `simulate` run carried to the next section (`_krylov.newton_krylov`).
 **Multipliers** (`floquet`): eigenvalues of the Hessenberg matrix of an Arnoldi iteration
 (classical Gram-Schmidt twice) on JVPs of P at u*; the leading ones converge first since
 most multipliers of the stiff elastic modes are ~0. GMRES is written on the same Arnoldi
 process, with the least-squares residual checked at every step, so it stops at the first JVP
 that reaches the tolerance (lineax's GMRES runs whole restart cycles plus a residual product;
-here one JVP is a whole revolution). Newton, GMRES
-and Arnoldi are host loops around ONE compiled JVP of P (and the compiled revolution of
-`return_map`): compiling the revolution's JVP dominates the first call, and a loop compiled
-around it would compile it again for every solver.
+here one JVP is a whole revolution). Newton, GMRES and Arnoldi are host loops around ONE
+compiled JVP of P (and the compiled revolution of `return_map`): compiling the revolution's
+JVP dominates the first call, and a loop compiled around it would compile it again for every
+solver.
 References: docs/references.md, "Coupled model, its stability" (Sanchez et al. 2004,
-Viswanath 2007, the ARPACK guide, Eisenstat & Walker 1996).
+Viswanath 2007, the ARPACK guide).
 """
 
 from __future__ import annotations
@@ -99,7 +98,6 @@ def periodic_orbit(
     max_newton: int = 12,
     krylov_dim: int = 40,
     gmres_rtol: float = 1e-6,
-    forcing: str = "adaptive",
     throw: bool = True,
 ) -> PeriodicOrbit:
     """The relative periodic orbit of a forward run: the fixed point of the return map P.
@@ -122,10 +120,7 @@ def periodic_orbit(
       `n_steps` x `pieces` steps from one compiled piece).
     - `tol`: Newton stops at |P(u) - u| <= tol (nondimensional 2-norm).
     - `max_newton` (>= 1), `krylov_dim` (most GMRES steps per Newton step, >= 2),
-      `gmres_rtol` (relative residual of each linear solve, in (0, 1): every solve's with
-      `forcing` "constant", the tightest with "adaptive").
-    - `forcing`: "adaptive" (Eisenstat-Walker: each solve only as tight as the last step's
-      linear model proved accurate; Eisenstat & Walker 1996) or "constant".
+      `gmres_rtol` (relative residual of each linear solve, in (0, 1)).
     - `throw`: raise when Newton does not reach `tol` (else see `converged`).
 
     **Returns:** `PeriodicOrbit`.
@@ -140,8 +135,6 @@ def periodic_orbit(
     _check_int("krylov_dim", krylov_dim, 2)
     check_range("tol", tol, high=1.0)
     check_range("gmres_rtol", gmres_rtol, high=1.0, high_inclusive=False)
-    if forcing not in ("adaptive", "constant"):
-        raise ValueError(f"forcing = {forcing!r} is invalid: need 'adaptive' or 'constant'")
     check_range("warmup", warmup, low_inclusive=guess is not None, high=1.0, unit="s")
     # the warm-up relaxes the fast modes (the hook's twist, stretching) that a fixed step in
     # psi cannot follow: e.g. a neighbouring k_H's orbit carries the other k_H's twist
@@ -175,7 +168,6 @@ def periodic_orbit(
         int(max_newton),
         min(int(krylov_dim), chart.size),
         float(gmres_rtol),
-        forcing,
     )
     v_star = chart.state(model, u)
     converged = bool(res <= tol)

@@ -4,11 +4,8 @@ Newton on GMRES.
 Host loops (NumPy) around a matrix-vector product that is one compiled JVP of the return map
 (a whole revolution), so every Krylov iteration reuses that one program. GMRES checks its
 least-squares residual after every step and stops at the first product that reaches the
-tolerance (a restarted GMRES would run whole cycles). Newton's linear tolerances follow
-Eisenstat and Walker's choice 1: a solve tighter than the last step's linear model proved
-accurate adds products, not progress. References: Saad, *Iterative Methods for Sparse Linear
-Systems* (2003), Algorithms 6.1 (Arnoldi) and 6.9 (GMRES); Eisenstat & Walker, SIAM J. Sci.
-Comput. 17, 16 (1996); Kelley, *Solving Nonlinear Equations with Newton's Method* (2003).
+tolerance (a restarted GMRES would run whole cycles). Reference: Saad, *Iterative Methods
+for Sparse Linear Systems* (2003), Algorithms 6.1 (Arnoldi) and 6.9 (GMRES).
 """
 
 from __future__ import annotations
@@ -16,11 +13,6 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["arnoldi", "gmres", "newton_krylov"]
-
-#: the loosest linear solve of the adaptive forcing: every Newton step then reduces the linear
-#: model's residual at least tenfold (so Eisenstat and Walker's safeguard against sudden
-#: tightening, for terms above 0.24, never acts)
-ETA_MAX = 0.1
 
 
 def arnoldi(matvec, v0, m, stop=None):
@@ -70,36 +62,23 @@ def gmres(matvec, b, m, rtol):
     return q[: y.size].T @ y, k, res / beta
 
 
-def forcing_term(res, res_prev, lin_prev, tol, eta_min):
-    """Eisenstat-Walker choice 1 forcing term of the next Newton step: how well the last
-    step's linear model predicted the residual, |res - lin_prev| / res_prev, kept above
-    0.5 tol / res (the last step not solved past tol) and within [eta_min, ETA_MAX]."""
-    eta = max(abs(res - lin_prev) / res_prev, 0.5 * tol / res)
-    return min(ETA_MAX, max(eta_min, eta))
-
-
-def newton_krylov(evaluate, linearize, u, first, tol, max_newton, krylov_dim, gmres_rtol, forcing):
-    """Inexact Newton on F(u) = 0, each step's (F'(u)) du = -F(u) by `gmres`.
+def newton_krylov(evaluate, linearize, u, first, tol, max_newton, krylov_dim, gmres_rtol):
+    """Inexact Newton on F(u) = 0, each step's F'(u) du = -F(u) by `gmres` to relative
+    residual `gmres_rtol`.
 
     **Arguments:** `evaluate(u) -> (F(u), extra)`; `linearize(u) -> (d -> F'(u) d)`; `u`
     (start); `first` (`evaluate(u)`, already known); `tol` (stop at |F| <= tol);
-    `max_newton`; `krylov_dim` (most GMRES steps per Newton step); `gmres_rtol`; `forcing`:
-    "constant" (every solve to relative residual `gmres_rtol`) or "adaptive"
-    (`forcing_term`, never below `gmres_rtol`; the first step ETA_MAX). Stops also when a
-    step no longer reduces |F| (0.9x).
+    `max_newton`; `krylov_dim` (most GMRES steps per Newton step); `gmres_rtol`. Stops also
+    when a step no longer reduces |F| (0.9x).
     **Returns:** (u, |F(u)|, Newton steps (= evaluations), products, extra at u).
     """
     r, extra = first
     res, prev = float(np.linalg.norm(r)), np.inf
     it = products = 0
-    eta = ETA_MAX if forcing == "adaptive" else gmres_rtol
     while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
-        du, k, rel = gmres(linearize(u), -r, krylov_dim, eta)
+        du, k, _ = gmres(linearize(u), -r, krylov_dim, gmres_rtol)
         u = u + du
         r, extra = evaluate(u)
-        # rel * res: |F(u) + F'(u) du|, the linear model's residual after the step
-        prev, res, lin = res, float(np.linalg.norm(r)), rel * res
+        prev, res = res, float(np.linalg.norm(r))
         it, products = it + 1, products + k
-        if forcing == "adaptive" and res > 0:
-            eta = forcing_term(res, prev, lin, tol, gmres_rtol)
     return u, res, it, products, extra
