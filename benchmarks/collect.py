@@ -23,6 +23,7 @@ ORDER = (
     "flick_floquet_resolution_helix",
     "flick_floquet_onset_default",
     "flick_floquet_onset_fine",
+    "flick_floquet_resolution_fine",
     "flick_floquet_geometry",
     "flick_floquet_geometry_default",
     "flick_resolution",
