@@ -2,11 +2,11 @@
 orbit, multipliers, k_H**), at a small resolution (hook 6, flagellum 6, body 60).
 
 Fast: the Krylov helpers against dense linear algebra, the Newton loop on a known map, the
-onset search (`critical_kh`) on a stand-in analysis with a known root, bad input. Slow, not run by CI (they
-share one compiled revolution with its tangent, whose compilation takes minutes): the
-shape chart, the return map against `simulate`, its JVP against finite differences, the
-fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues of the dense
-forward-mode dP/du.
+onset search (`critical_kh`) on a stand-in analysis with a known root, bad input. Slow,
+not run by CI (they share one compiled revolution with its tangent, whose compilation takes
+minutes): the shape chart, the return map against `simulate`, its JVP against finite
+differences, the fixed point (P(x*) = x*), the Arnoldi multipliers against the eigenvalues
+of the dense forward-mode dP/du.
 """
 
 import jax
