@@ -117,9 +117,7 @@ def test_newton_krylov_reaches_a_known_fixed_point(jacobian_error):
             a + 0.1 * np.outer(w, u_star) - np.eye(n), evaluate(u_star)[0]
         )
     u0 = u_star + 0.3 * rng.standard_normal(n) / np.sqrt(n)
-    u, res, it, products, _ = KR.newton_krylov(
-        evaluate, linearize, u0, evaluate(u0), 1e-11, 30, n, 1e-6
-    )
+    u, res, it, products, _ = KR.newton_krylov(evaluate, linearize, u0, 1e-11, 30, n, 1e-6)
     print("Newton steps", it, "products", products, "residual", res)
     assert res <= 1e-11
     np.testing.assert_allclose(u, u_star, atol=1e-10)

@@ -158,12 +158,10 @@ def periodic_orbit(
         u = jnp.asarray(u)
         return lambda d: np.asarray(_map_jvp(model, chart, u, jnp.asarray(d), *steps)[1]) - d
 
-    u0 = np.asarray(chart.coordinates(model, v))
     u, res, it, jvps, (_, x_end, q_end, period) = newton_krylov(
         evaluate,
         linearize,
-        u0,
-        evaluate(u0),
+        np.asarray(chart.coordinates(model, v)),
         float(tol),
         int(max_newton),
         min(int(krylov_dim), chart.size),

@@ -62,17 +62,17 @@ def gmres(matvec, b, m, rtol):
     return q[: y.size].T @ y, k, res / beta
 
 
-def newton_krylov(evaluate, linearize, u, first, tol, max_newton, krylov_dim, gmres_rtol):
+def newton_krylov(evaluate, linearize, u, tol, max_newton, krylov_dim, gmres_rtol):
     """Inexact Newton on F(u) = 0, each step's F'(u) du = -F(u) by `gmres` to relative
     residual `gmres_rtol`.
 
     **Arguments:** `evaluate(u) -> (F(u), extra)`; `linearize(u) -> (d -> F'(u) d)`; `u`
-    (start); `first` (`evaluate(u)`, already known); `tol` (stop at |F| <= tol);
-    `max_newton`; `krylov_dim` (most GMRES steps per Newton step); `gmres_rtol`. Stops also
-    when a step no longer reduces |F| (0.9x).
-    **Returns:** (u, |F(u)|, Newton steps (= evaluations), products, extra at u).
+    (start); `tol` (stop at |F| <= tol); `max_newton`; `krylov_dim` (most GMRES steps per
+    Newton step); `gmres_rtol`. Stops also when a step no longer reduces |F| (0.9x).
+    **Returns:** (u, |F(u)|, Newton steps, products, extra at u); F is evaluated once more
+    than the Newton steps.
     """
-    r, extra = first
+    r, extra = evaluate(u)
     res, prev = float(np.linalg.norm(r)), np.inf
     it = products = 0
     while res > tol and it < max_newton and res < 0.9 * prev and np.isfinite(res):
